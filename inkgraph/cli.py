@@ -1,0 +1,225 @@
+"""The ``inkgraph`` command: render, validate, nodes, schema, bench.
+
+User mistakes print one ``error:`` line each on stderr and exit with status 2,
+with no traceback and no output file; status 1 means a bug in inkgraph.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from pathlib import Path
+from typing import Any
+
+from .errors import GraphError, InkgraphError, InkgraphWarning, ParamError
+
+__all__ = ["main"]
+
+
+class _ArgumentParser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, status 2, like every user error
+        self.exit(2, f"error: {self.prog}: {message}\n")
+
+
+def _parse_value(text: str) -> Any:
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return text
+
+
+def _apply_sets(graph, sets: list[str]) -> None:
+    problems = []
+    for item in sets or []:
+        if "=" not in item:
+            problems.append(f"--set {item!r}: expected NODE.PARAM=VALUE or view.KEY=VALUE")
+            continue
+        target, value = item.split("=", 1)
+        try:
+            graph.set_param(target.strip(), _parse_value(value))
+        except GraphError as e:
+            problems.extend(e.lines())
+    if problems:
+        raise GraphError(problems)
+
+
+def _load(path: str, sets: list[str] | None = None):
+    from .graphfile import load_graph
+
+    graph = load_graph(path)
+    _apply_sets(graph, sets or [])
+    return graph
+
+
+def _cmd_validate(args) -> int:
+    graph = _load(args.graph, args.set)
+    graph.check()
+    print(f"{args.graph}: ok ({len(graph.nodes)} nodes, {len(graph.links)} links)")
+    return 0
+
+
+def _request(graph, args):
+    from .executor import FrameRequest, parse_size
+
+    size = parse_size(args.size) if args.size else None
+    return FrameRequest.make(graph, size=size, ssaa=args.ssaa, dpi=args.dpi)
+
+
+def _cmd_render(args) -> int:
+    from .fileio import check_writable
+    from .imageio import check_image_path, write_image
+
+    check_image_path(args.output_file)
+    check_writable(Path(args.output_file))
+    graph = _load(args.graph, args.set)
+    request = _request(graph, args)  # size errors before any GPU work
+    graph.check()
+    from .executor import Executor
+
+    ex = Executor(graph)
+    image = ex.render_array(request, args.output_port or graph.output)
+    write_image(args.output_file, image, dpi=request.dpi)
+    if not args.quiet:
+        h, w = image.shape[:2]
+        print(f"wrote {args.output_file} ({w}x{h})")
+    return 0
+
+
+def _cmd_nodes(args) -> int:
+    from .registry import default_registry
+
+    reg = default_registry()
+    entries = []
+    for name, cls in reg.items():
+        entries.append(
+            {
+                "type": name,
+                "category": cls.category,
+                "description": cls.description(),
+                "view_dependent": cls.view_dependent,
+                "origin": reg.origin(name),
+                "inputs": [
+                    {"name": n, "type": p.type, "required": p.required, "multiple": p.multiple, "description": p.description}
+                    for n, p in cls.inputs.items()
+                ],
+                "outputs": [{"name": n, "type": p.type, "description": p.description} for n, p in cls.outputs.items()],
+                "params": cls.Params.model_json_schema(),
+            }
+        )
+    if args.json:
+        json.dump(entries, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    for e in entries:
+        ins = ", ".join(f"{i['name']}: {i['type']}{'[]' if i['multiple'] else ''}{'' if i['required'] else '?'}" for i in e["inputs"])
+        outs = ", ".join(f"{o['name']}: {o['type']}" for o in e["outputs"])
+        print(f"{e['type']} [{e['category']}]  ({ins}) -> ({outs})")
+        print(f"    {e['description']}")
+        for pname, prop in e["params"].get("properties", {}).items():
+            default = prop.get("default", "")
+            print(f"    - {pname} = {json.dumps(default)}: {prop.get('description', '')}")
+    return 0
+
+
+def _cmd_schema(args) -> int:
+    from .graphfile import graph_schema
+
+    json.dump(graph_schema(), sys.stdout, indent=2)
+    sys.stdout.write("\n")
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    from .bench import run_bench
+
+    graph = _load(args.graph, args.set)
+    request = _request(graph, args)
+    graph.check()
+    report = run_bench(graph, request, frames=args.frames, param=args.param)
+    if args.json:
+        json.dump(report, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        from .bench import format_report
+
+        print(format_report(report))
+    return 0
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _ArgumentParser(prog="inkgraph", allow_abbrev=False, description="Pen-and-ink illustration of brain fiber tracts, as a GPU node graph.")
+    p.add_argument("--version", action="version", version=f"inkgraph {_version()}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_ArgumentParser)
+    _sub = sub.add_parser
+
+    def _add(name, **kw):
+        return _sub(name, allow_abbrev=False, **kw)
+
+    sub.add_parser = _add
+
+    def frame_opts(sp):
+        sp.add_argument("--size", metavar="WxH", help="output size in pixels (default: the graph's settings)")
+        sp.add_argument("--ssaa", type=int, metavar="N", help="supersampling factor per axis (1-8)")
+        sp.add_argument("--dpi", type=float, help="output resolution; mark sizes are given at 96 dpi")
+        sp.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE", help="override a parameter or view.KEY (repeatable; JSON values)")
+
+    r = sub.add_parser("render", help="render a graph to PNG or TIFF")
+    r.add_argument("graph")
+    r.add_argument("-o", dest="output_file", metavar="OUT", required=True, help="output image (.png, .tif, .tiff)")
+    r.add_argument("--output", dest="output_port", metavar="NODE.PORT", help="write this node output instead of the figure")
+    r.add_argument("-q", "--quiet", action="store_true")
+    frame_opts(r)
+    r.set_defaults(func=_cmd_render)
+
+    v = sub.add_parser("validate", help="check a graph without rendering")
+    v.add_argument("graph")
+    v.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE")
+    v.set_defaults(func=_cmd_validate)
+
+    n = sub.add_parser("nodes", help="list node types with their ports and parameters")
+    n.add_argument("--json", action="store_true", help="machine-readable, with each parameter model's JSON Schema")
+    n.set_defaults(func=_cmd_nodes)
+
+    s = sub.add_parser("schema", help="print the JSON Schema of graph files")
+    s.set_defaults(func=_cmd_schema)
+
+    b = sub.add_parser("bench", help="time cold, orbit and parameter-change frames, per node")
+    b.add_argument("graph")
+    b.add_argument("--frames", type=int, default=20, help="frames per measurement (default 20)")
+    b.add_argument("--param", metavar="NODE.PARAM", help="numeric parameter to vary for the parameter-change timing")
+    b.add_argument("--json", action="store_true")
+    frame_opts(b)
+    b.set_defaults(func=_cmd_bench)
+    return p
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as e:  # --help, --version, or a usage error (already printed)
+        return int(e.code or 0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", InkgraphWarning)
+        warnings.showwarning = lambda m, c, *a, **k: print(f"warning: {m}", file=sys.stderr)
+        try:
+            return args.func(args)
+        except InkgraphError as e:
+            for line in e.lines():
+                print(f"error: {line}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print("error: interrupted", file=sys.stderr)
+            return 130
+        except BrokenPipeError:
+            return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,214 @@
+"""The headless GPU runtime: one moderngl context, its programs, its texture pool.
+
+EGL by default, so the same code runs on a GPU server and on Mesa's llvmpipe;
+``INKGRAPH_GL_BACKEND`` overrides it (``egl``, ``x11``) and ``INKGRAPH_EGL_DEVICE``
+picks an EGL device.  The thread that creates a runtime owns it.
+"""
+from __future__ import annotations
+
+import os
+import threading
+from pathlib import Path
+
+import moderngl
+import numpy as np
+
+from ..errors import GPUError, ShaderError
+from ..resources import shader_root
+from .pool import TexturePool
+from .shaders import ShaderSource
+
+__all__ = ["GPURuntime", "get_runtime", "GL_REQUIRE"]
+
+GL_REQUIRE = 430
+_HINT = (
+    "install Debian's libegl1 and libgl1-mesa-dri (Mesa llvmpipe) or a GPU driver with EGL, "
+    "or set INKGRAPH_GL_BACKEND=x11 with a running X display"
+)
+
+_GL_ERRORS = {
+    0x0500: "GL_INVALID_ENUM",
+    0x0501: "GL_INVALID_VALUE",
+    0x0502: "GL_INVALID_OPERATION",
+    0x0505: "GL_OUT_OF_MEMORY",
+    0x0506: "GL_INVALID_FRAMEBUFFER_OPERATION",
+}
+
+
+class GPURuntime:
+    """Owns a headless OpenGL context and everything allocated on it.
+
+    Parameters
+    ----------
+    backend : str, optional
+        ``"egl"`` (default, or ``$INKGRAPH_GL_BACKEND``) or ``"x11"``.
+    """
+
+    def __init__(self, backend: str | None = None, device: int | None = None):
+        backend = (backend or os.environ.get("INKGRAPH_GL_BACKEND") or "egl").lower()
+        kwargs = {"standalone": True, "require": GL_REQUIRE}
+        if backend != "x11":
+            kwargs["backend"] = backend
+        dev = device if device is not None else os.environ.get("INKGRAPH_EGL_DEVICE")
+        if dev not in (None, "") and backend == "egl":
+            kwargs["device_index"] = int(dev)
+        try:
+            self.ctx = moderngl.create_context(**kwargs)
+        except Exception as e:  # glcontext raises plain Exceptions with the loader's words
+            msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise GPUError(f"no OpenGL {GL_REQUIRE // 100}.{GL_REQUIRE % 100 // 10} context through {backend.upper()} ({msg}); {_HINT}") from None
+        self.backend = backend
+        self.thread = threading.get_ident()
+        self.pool = TexturePool(self.ctx)
+        self._programs: dict[tuple, moderngl.Program] = {}
+        self._shader_roots: list[Path] = [shader_root()]
+        self._empty_vao: dict[int, moderngl.VertexArray] = {}
+        # A standalone context has no default framebuffer; moderngl re-binds "the
+        # current" one after creating another, so keep a live 1x1 one to return to.
+        self._home_tex = self.ctx.texture((1, 1), 4)
+        self._home = self.ctx.framebuffer(color_attachments=[self._home_tex])
+        self._home.use()
+
+    # ----------------------------------------------------------------- info
+    @property
+    def renderer(self) -> str:
+        return self.ctx.info.get("GL_RENDERER", "?")
+
+    @property
+    def max_texture_size(self) -> int:
+        return int(self.ctx.info["GL_MAX_TEXTURE_SIZE"])
+
+    @property
+    def max_viewport(self) -> tuple[int, int]:
+        v = self.ctx.info.get("GL_MAX_VIEWPORT_DIMS", (self.max_texture_size, self.max_texture_size))
+        return int(v[0]), int(v[1])
+
+    def add_shader_root(self, path: str | os.PathLike) -> None:
+        """Let plugins ship their own shader folder (searched after the built-in one)."""
+        p = Path(path)
+        if p not in self._shader_roots:
+            self._shader_roots.append(p)
+
+    # -------------------------------------------------------------- programs
+    def program(self, name: str, defines: dict | None = None, root: str | os.PathLike | None = None) -> moderngl.Program:
+        """The program of shader file ``name``, compiled once per set of ``defines``.
+
+        Raises
+        ------
+        ShaderError
+            Naming the shader file and line of the first error.
+        """
+        defines = dict(defines or {})
+        key = (name, tuple(sorted(defines.items())), str(root or ""))
+        prog = self._programs.get(key)
+        if prog is not None:
+            return prog
+        roots = ([Path(root)] if root else []) + self._shader_roots
+        src = ShaderSource.load(name, roots)
+        stages = src.stages()
+        if not stages:
+            raise ShaderError(f"{src.name}: no '#if defined VERTEX_SHADER' / FRAGMENT_SHADER / COMPUTE_SHADER section")
+        try:
+            if stages == ["COMPUTE_SHADER"]:
+                prog = self.ctx.compute_shader(src.stage_source("COMPUTE_SHADER", defines))
+            else:
+                kw = {}
+                for stage, arg in (("VERTEX_SHADER", "vertex_shader"), ("GEOMETRY_SHADER", "geometry_shader"), ("FRAGMENT_SHADER", "fragment_shader")):
+                    if stage in stages:
+                        kw[arg] = src.stage_source(stage, defines)
+                prog = self.ctx.program(**kw)
+        except moderngl.Error as e:
+            text = str(e)
+            stage = next((s for s in STAGE_NAMES if STAGE_NAMES[s] in text.lower()), "VERTEX_SHADER")
+            raise ShaderError(src.explain(text, stage)) from None
+        self._programs[key] = prog
+        return prog
+
+    def fullscreen(self, program: moderngl.Program) -> moderngl.VertexArray:
+        """A VAO that draws one screen-covering triangle from ``gl_VertexID`` alone."""
+        vao = self._empty_vao.get(program.glo)
+        if vao is None:
+            vao = self.ctx.vertex_array(program, [])
+            self._empty_vao[program.glo] = vao
+        return vao
+
+    def bind_default(self) -> None:
+        """Bind the context's default framebuffer (never leave a released one bound)."""
+        self._home.use()
+
+    def draw_fullscreen(self, program: moderngl.Program) -> None:
+        self.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
+
+    # ---------------------------------------------------------------- errors
+    def check_error(self, where: str) -> None:
+        """Raise :class:`GPUError` when GL has an error pending."""
+        err = self.ctx.error
+        if err and err != "GL_NO_ERROR":
+            if "OUT_OF_MEMORY" in err:
+                raise GPUError(f"{where}: the GPU ran out of memory ({err})")
+            raise GPUError(f"{where}: OpenGL reported {err}")
+
+    # -------------------------------------------------------------- readback
+    def read_texture(self, tex: moderngl.Texture) -> np.ndarray:
+        """A 2D texture as an ``(H, W, C)`` array, top row first (GL stores bottom-up)."""
+        dtype = {"f1": np.uint8, "f2": np.float16, "f4": np.float32, "u1": np.uint8, "u4": np.uint32, "i4": np.int32}[tex.dtype]
+        if tex.depth:
+            data = np.frombuffer(tex.read(), dtype=np.float32).reshape(tex.height, tex.width, 1)
+        else:
+            data = np.frombuffer(tex.read(alignment=1), dtype=dtype).reshape(tex.height, tex.width, tex.components)
+        return np.ascontiguousarray(data[::-1])
+
+    def upload_texture(self, array: np.ndarray, dtype: str | None = None) -> moderngl.Texture:
+        """An ``(H, W[, C])`` array (top row first) as a pooled 2D texture."""
+        a = np.asarray(array)
+        if a.ndim == 2:
+            a = a[..., None]
+        if dtype is None:
+            dtype = {np.dtype(np.uint8): "f1", np.dtype(np.float16): "f2"}.get(a.dtype, "f4")
+        np_dtype = {"f1": np.uint8, "f2": np.float16, "f4": np.float32}[dtype]
+        tex = self.pool.acquire((a.shape[1], a.shape[0]), a.shape[2], dtype)
+        tex.write(np.ascontiguousarray(a[::-1], dtype=np_dtype).tobytes(), alignment=1)
+        return tex
+
+    def reset_caches(self) -> None:
+        """Drop compiled programs and pooled textures (a cold start, for benchmarks)."""
+        for vao in self._empty_vao.values():
+            vao.release()
+        for p in self._programs.values():
+            p.release()
+        self._programs.clear()
+        self._empty_vao.clear()
+        self.pool.clear()
+
+    def release(self) -> None:
+        """Release every program and pooled texture, then the context."""
+        for vao in self._empty_vao.values():
+            vao.release()
+        for p in self._programs.values():
+            p.release()
+        self._programs.clear()
+        self._empty_vao.clear()
+        self.pool.clear()
+        self._home.release()
+        self._home_tex.release()
+        self.ctx.release()
+
+
+STAGE_NAMES = {"FRAGMENT_SHADER": "fragment", "GEOMETRY_SHADER": "geometry", "VERTEX_SHADER": "vertex", "COMPUTE_SHADER": "compute"}
+
+_RUNTIMES: dict[int, GPURuntime] = {}
+_LOCK = threading.Lock()
+
+
+def get_runtime() -> GPURuntime:
+    """The calling thread's shared runtime, created on first use.
+
+    One per thread, because a GL context belongs to the thread that made it current.
+    """
+    tid = threading.get_ident()
+    with _LOCK:
+        rt = _RUNTIMES.get(tid)
+        if rt is None:
+            rt = GPURuntime()
+            _RUNTIMES[tid] = rt
+        return rt

@@ -1,0 +1,368 @@
+"""The graph model: node instances, links, view and output; validation and order.
+
+This layer knows node specs, ports, params models and links.  It knows nothing of
+OpenGL, files or the editor (``Graph.render`` imports the executor only when called).
+"""
+from __future__ import annotations
+
+import copy
+import difflib
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Optional
+
+import networkx as nx
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from .errors import GraphError, Problem
+from .registry import NodeRegistry, default_registry
+from .resources import resolve_path
+from .view import View
+
+if TYPE_CHECKING:
+    import numpy as np
+
+__all__ = ["Graph", "NodeSpec", "Link", "RenderSettings", "parse_endpoint", "ID_PATTERN"]
+
+ID_PATTERN = r"^[A-Za-z_][A-Za-z0-9_\-]*$"
+_ID_RE = re.compile(ID_PATTERN)
+
+
+def parse_endpoint(text: str) -> tuple[str, str]:
+    """Split ``"NODE.PORT"``.
+
+    Raises
+    ------
+    GraphError
+        When ``text`` is not of that form.
+    """
+    if not isinstance(text, str) or text.count(".") != 1:
+        raise GraphError(f"{text!r} is not of the form 'NODE.PORT'")
+    node, port = text.split(".")
+    if not node or not port:
+        raise GraphError(f"{text!r} is not of the form 'NODE.PORT'")
+    return node, port
+
+
+class RenderSettings(BaseModel):
+    """Defaults a graph file may carry for rendering; the CLI's options override them."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    size: tuple[int, int] = Field((935, 888), description="Output width and height in pixels.")
+    ssaa: int = Field(1, ge=1, le=8, description="Supersampling factor per axis.")
+    dpi: float = Field(96.0, gt=0, le=9600, description="Output resolution; mark sizes are given at 96 dpi.")
+
+
+@dataclass
+class NodeSpec:
+    """A node instance in a graph: id, type name, raw params and editor data."""
+
+    id: str
+    type: str
+    params: dict[str, Any] = field(default_factory=dict)
+    editor: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Link:
+    """A link from an output port to an input port."""
+
+    src: str
+    src_port: str
+    dst: str
+    dst_port: str
+
+    @classmethod
+    def parse(cls, src: str, dst: str) -> "Link":
+        a, ap = parse_endpoint(src)
+        b, bp = parse_endpoint(dst)
+        return cls(a, ap, b, bp)
+
+    @property
+    def from_str(self) -> str:
+        return f"{self.src}.{self.src_port}"
+
+    @property
+    def to_str(self) -> str:
+        return f"{self.dst}.{self.dst_port}"
+
+    def __str__(self) -> str:
+        return f"link {self.from_str!r} -> {self.to_str!r}"
+
+
+def _suggest(word: str, choices) -> str:
+    close = difflib.get_close_matches(word, list(choices), n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _describe_pydantic(err: dict) -> tuple[str, str]:
+    loc = ".".join(str(x) for x in err["loc"])
+    return loc, err["msg"]
+
+
+class Graph:
+    """An illustration pipeline: a DAG of typed nodes.
+
+    Parameters
+    ----------
+    nodes : list of NodeSpec
+    links : list of Link
+    view : View
+    output : str or None
+        ``"NODE.PORT"`` of the figure.
+    settings : RenderSettings
+    base_dir : Path or None
+        Folder that relative data paths resolve against (the graph file's folder).
+    """
+
+    def __init__(
+        self,
+        nodes: list[NodeSpec] | None = None,
+        links: list[Link] | None = None,
+        view: View | None = None,
+        output: str | None = None,
+        settings: RenderSettings | None = None,
+        base_dir: Path | None = None,
+        title: str = "",
+        description: str = "",
+    ):
+        self.nodes: dict[str, NodeSpec] = {}
+        for spec in nodes or []:
+            if spec.id in self.nodes:
+                raise GraphError(Problem(f"node {spec.id!r}", "duplicate node id"))
+            self.nodes[spec.id] = spec
+        self.links: list[Link] = list(links or [])
+        self.view = view or View()
+        self.output = output
+        self.settings = settings or RenderSettings()
+        self.base_dir = Path(base_dir) if base_dir else None
+        self.title = title
+        self.description = description
+        self._executor = None
+
+    # ------------------------------------------------------------------ editing
+    def add_node(self, node_id: str, type_name: str, params: dict | None = None, **editor) -> NodeSpec:
+        if node_id in self.nodes:
+            raise GraphError(Problem(f"node {node_id!r}", "duplicate node id"))
+        spec = NodeSpec(node_id, type_name, dict(params or {}), dict(editor))
+        self.nodes[node_id] = spec
+        return spec
+
+    def remove_node(self, node_id: str) -> None:
+        self.nodes.pop(node_id)
+        self.links = [l for l in self.links if l.src != node_id and l.dst != node_id]
+
+    def connect(self, src: str, dst: str) -> Link:
+        link = Link.parse(src, dst)
+        self.links.append(link)
+        return link
+
+    def disconnect(self, link: Link) -> None:
+        self.links.remove(link)
+
+    def set_param(self, target: str, value: Any) -> None:
+        """Set ``NODE.PARAM`` or ``view.KEY`` (unvalidated for nodes; see `validate`)."""
+        node_id, key = parse_endpoint(target)
+        if node_id == "view":
+            try:
+                setattr(self.view, key, value)
+            except ValidationError as e:
+                raise GraphError([Problem(f"view.{key}", _describe_pydantic(x)[1]) for x in e.errors()])
+            except (AttributeError, ValueError):
+                raise GraphError(Problem("view", f"no view setting {key!r}{_suggest(key, View.model_fields)}"))
+            return
+        if node_id not in self.nodes:
+            raise GraphError(Problem(f"--set {target!r}", f"no node {node_id!r}{_suggest(node_id, self.nodes)}"))
+        self.nodes[node_id].params[key] = value
+
+    def copy(self) -> "Graph":
+        g = Graph(
+            [copy.deepcopy(s) for s in self.nodes.values()],
+            list(self.links),
+            self.view.model_copy(deep=True),
+            self.output,
+            self.settings.model_copy(deep=True),
+            self.base_dir,
+            self.title,
+            self.description,
+        )
+        return g
+
+    # -------------------------------------------------------------- structure
+    def inputs_of(self, node_id: str) -> list[Link]:
+        return [l for l in self.links if l.dst == node_id]
+
+    def to_networkx(self) -> nx.MultiDiGraph:
+        g = nx.MultiDiGraph()
+        for nid, spec in self.nodes.items():
+            g.add_node(nid, type=spec.type)
+        for l in self.links:
+            if l.src in self.nodes and l.dst in self.nodes:
+                g.add_edge(l.src, l.dst, src_port=l.src_port, dst_port=l.dst_port)
+        return g
+
+    def topological_order(self) -> list[str]:
+        """Node ids, each after everything it reads; ties keep file order."""
+        g = self.to_networkx()
+        index = {nid: i for i, nid in enumerate(self.nodes)}
+        return list(nx.lexicographical_topological_sort(g, key=lambda n: index[n]))
+
+    def ancestors(self, node_id: str) -> set[str]:
+        return nx.ancestors(self.to_networkx(), node_id)
+
+    # ------------------------------------------------------------- validation
+    def validate(self, registry: NodeRegistry | None = None, check_data: bool = True) -> list[Problem]:
+        """Every problem of the graph, found in one pass, each naming where it is."""
+        reg = registry or default_registry()
+        problems: list[Problem] = []
+        classes = {}
+        for nid, spec in self.nodes.items():
+            where = f"node {nid!r}"
+            if not _ID_RE.match(nid):
+                problems.append(Problem(where, f"invalid node id (use letters, digits, '_' and '-', not starting with a digit)"))
+            if spec.type not in reg:
+                problems.append(Problem(where, f"unknown node type {spec.type!r}{_suggest(spec.type, reg)}"))
+                continue
+            cls = reg.get(spec.type)
+            classes[nid] = cls
+            where = f"node {nid!r} ({spec.type})"
+            if not isinstance(spec.params, dict):
+                problems.append(Problem(where, f"params must be an object, not {spec.params!r}"))
+                continue
+            fields = cls.Params.model_fields
+            for key in spec.params:
+                if key not in fields:
+                    problems.append(Problem(where, f"unknown parameter {key!r}{_suggest(key, fields)}"))
+            try:
+                cls.Params.model_validate({k: v for k, v in spec.params.items() if k in fields})
+            except ValidationError as e:
+                for err in e.errors():
+                    loc, msg = _describe_pydantic(err)
+                    value = spec.params.get(err["loc"][0]) if err["loc"] else None
+                    problems.append(Problem(where, f"parameter {loc!r} = {value!r}: {msg}"))
+
+        seen_inputs: dict[tuple[str, str], list[Link]] = {}
+        for link in self.links:
+            ok = True
+            for end, nid, port, kind in ((0, link.src, link.src_port, "output"), (1, link.dst, link.dst_port, "input")):
+                if nid not in self.nodes:
+                    problems.append(Problem(str(link), f"no node {nid!r}{_suggest(nid, self.nodes)}"))
+                    ok = False
+                    continue
+                cls = classes.get(nid)
+                if cls is None:
+                    ok = False
+                    continue
+                ports = cls.outputs if kind == "output" else cls.inputs
+                if port not in ports:
+                    names = ", ".join(ports) or "none"
+                    problems.append(
+                        Problem(str(link), f"node {nid!r} ({cls.type_name}) has no {kind} {port!r}{_suggest(port, ports)} ({kind}s: {names})")
+                    )
+                    ok = False
+            if not ok:
+                continue
+            out_t = classes[link.src].outputs[link.src_port].port_type
+            inp = classes[link.dst].inputs[link.dst_port]
+            if not inp.port_type.accepts(out_t):
+                problems.append(
+                    Problem(str(link), f"output type {out_t.name} does not fit input {link.dst_port!r} of type {inp.port_type.name}")
+                )
+                continue
+            seen_inputs.setdefault((link.dst, link.dst_port), []).append(link)
+
+        for (nid, port), links in seen_inputs.items():
+            inp = classes[nid].inputs[port]
+            if len(links) > 1 and not inp.multiple:
+                srcs = ", ".join(repr(l.from_str) for l in links)
+                problems.append(
+                    Problem(f"node {nid!r} ({classes[nid].type_name})", f"input {port!r} has {len(links)} links (from {srcs}); it takes one")
+                )
+        for nid, cls in classes.items():
+            for port, inp in cls.inputs.items():
+                if inp.required and (nid, port) not in seen_inputs:
+                    problems.append(Problem(f"node {nid!r} ({cls.type_name})", f"required input {port!r} ({inp.type}) is not connected"))
+
+        g = self.to_networkx()
+        for cycle in nx.simple_cycles(nx.DiGraph(g)):
+            loop = " -> ".join(repr(n) for n in cycle + cycle[:1])
+            problems.append(Problem("graph", f"cycle through nodes {loop}"))
+
+        if self.output is not None:
+            try:
+                onode, oport = parse_endpoint(self.output)
+            except GraphError as e:
+                problems.append(Problem("output", str(e)))
+            else:
+                if onode not in self.nodes:
+                    problems.append(Problem(f"output {self.output!r}", f"no node {onode!r}{_suggest(onode, self.nodes)}"))
+                elif onode in classes and oport not in classes[onode].outputs:
+                    names = ", ".join(classes[onode].outputs)
+                    problems.append(Problem(f"output {self.output!r}", f"node {onode!r} has no output {oport!r} (outputs: {names})"))
+
+        if check_data and not problems:
+            ctx = _CheckContext(self.base_dir)
+            for nid, cls in classes.items():
+                node = cls(self.nodes[nid].params, nid)
+                for msg in node.check(ctx):
+                    problems.append(Problem(f"node {nid!r} ({cls.type_name})", msg))
+        return problems
+
+    def check(self, registry: NodeRegistry | None = None, check_data: bool = True) -> None:
+        """Raise :class:`GraphError` with every problem, if there are any."""
+        problems = self.validate(registry, check_data)
+        if problems:
+            raise GraphError(problems)
+
+    # -------------------------------------------------------------- rendering
+    def render(
+        self,
+        size: tuple[int, int] | None = None,
+        view: View | dict | None = None,
+        output: str | None = None,
+        ssaa: int | None = None,
+        dpi: float | None = None,
+    ) -> "np.ndarray":
+        """Render the figure (or ``output``) to an ``(H, W, 4)`` uint8 array.
+
+        Repeated calls reuse one executor, so only what changed re-runs.
+        """
+        from .executor import Executor, FrameRequest
+
+        if self._executor is None:
+            self._executor = Executor(self)
+        else:
+            self._executor.update(self)
+        if isinstance(view, dict):
+            view = self.view.model_copy(update=view)
+        req = FrameRequest.make(self, size=size, view=view, ssaa=ssaa, dpi=dpi)
+        return self._executor.render_array(req, output or self.output)
+
+    @property
+    def executor(self):
+        """The executor `render` uses (run counts and timings live there)."""
+        return self._executor
+
+    # ------------------------------------------------------------- comparison
+    def to_dict(self) -> dict:
+        from .graphfile import graph_to_dict
+
+        return graph_to_dict(self)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Graph) and self.to_dict() == other.to_dict()
+
+    def __repr__(self) -> str:
+        return f"<Graph {self.title or ''} nodes={len(self.nodes)} links={len(self.links)} output={self.output!r}>"
+
+
+class _CheckContext:
+    """What a node's `check` may use: path resolution, nothing of the GPU."""
+
+    def __init__(self, base_dir: Optional[Path]):
+        self.base_dir = base_dir
+
+    def resolve_path(self, path: str) -> Path:
+        return resolve_path(path, self.base_dir)

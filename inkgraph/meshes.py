@@ -1,0 +1,61 @@
+"""Geometry helpers shared by nodes: marching cubes in world space, soup upload."""
+from __future__ import annotations
+
+import numpy as np
+
+from .ports import MeshData
+
+__all__ = ["marching_cubes_world", "vertex_normals", "mesh_to_gpu", "soup"]
+
+
+def marching_cubes_world(array: np.ndarray, affine: np.ndarray, level: float, step: int = 1):
+    """Iso-surface of ``array`` at ``level`` in world coordinates (scikit-image).
+
+    Returns
+    -------
+    verts : (N, 3) float64
+    faces : (M, 3) int64
+    normals : (N, 3) float64
+        Unit normals pointing towards lower values (outwards for a bright object).
+    Empty arrays when the level lies outside the data's range.
+    """
+    from skimage.measure import marching_cubes
+
+    lo, hi = float(np.min(array)), float(np.max(array))
+    if not (lo < level < hi):
+        return np.zeros((0, 3)), np.zeros((0, 3), np.int64), np.zeros((0, 3))
+    verts, faces, normals, _ = marching_cubes(array, level=level, step_size=step, allow_degenerate=False)
+    m = affine[:3, :3]
+    world = verts @ m.T + affine[:3, 3]
+    # normals transform with the inverse transpose of the linear part
+    n = normals @ np.linalg.inv(m)
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+    if np.linalg.det(m) < 0:  # a mirrored voxel order flips the winding, not the normals' meaning
+        faces = faces[:, ::-1]
+    return world, faces.astype(np.int64), n
+
+
+def vertex_normals(verts: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Area-weighted vertex normals of an indexed triangle mesh."""
+    tri = verts[faces]
+    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    n = np.zeros_like(verts)
+    for k in range(3):
+        np.add.at(n, faces[:, k], fn)
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+
+
+def soup(verts: np.ndarray, faces: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """Interleave an indexed mesh into ``(3M, 6)`` float32 ``(x, y, z, nx, ny, nz)`` rows."""
+    return np.hstack([verts[faces].reshape(-1, 3), normals[faces].reshape(-1, 3)]).astype(np.float32)
+
+
+def mesh_to_gpu(ctx, verts: np.ndarray, faces: np.ndarray, normals: np.ndarray | None, object_id: int, name: str = "") -> MeshData:
+    """Upload an indexed mesh as a GPU triangle soup owned by ``ctx`` (a RunContext)."""
+    if normals is None:
+        normals = vertex_normals(verts, faces)
+    if len(faces) == 0:
+        return MeshData(ctx.buffer(reserve=24), 0, np.full((2, 3), np.nan), object_id, name)
+    data = soup(verts, faces, normals)
+    bounds = np.stack([verts.min(0), verts.max(0)])
+    return MeshData(ctx.buffer(data.tobytes()), len(data), bounds, object_id, name)

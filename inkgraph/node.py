@@ -1,0 +1,135 @@
+"""How a technique is declared: typed ports, a pydantic ``Params`` model and ``run``.
+
+A node never reaches into the graph, the editor or another node.  It receives its
+validated parameters, its input values and a :class:`RunContext`, and returns a
+dict with one value per declared output.
+
+Example
+-------
+>>> class Invert(Node):
+...     '''Invert a mask.'''
+...     category = "Filters"
+...     inputs = {"mask": Input("Mask")}
+...     outputs = {"mask": Output("Mask")}
+...     view_dependent = True
+...     class Params(NodeParams):
+...         amount: float = Field(1.0, ge=0, le=1, description="Blend towards the inverse.")
+...     def run(self, ctx, mask):
+...         ...
+"""
+from __future__ import annotations
+
+import inspect
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+from pydantic import BaseModel, ConfigDict
+
+from .ports import PORT_TYPES, PortType
+
+__all__ = ["Node", "NodeParams", "Input", "Output"]
+
+
+class NodeParams(BaseModel):
+    """Base of every node's ``Params`` model: unknown keys are refused."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+
+
+@dataclass(frozen=True)
+class Input:
+    """An input port.
+
+    Parameters
+    ----------
+    type : str
+        A port type name (``"Mesh"``, ``"GBuffer"``, ``"Texture"``...).
+    required : bool
+        Whether validation refuses the graph when it is not connected.
+    multiple : bool
+        Whether several links may end here; the node then receives a list, in link order.
+    description : str
+    """
+
+    type: str
+    required: bool = True
+    multiple: bool = False
+    description: str = ""
+
+    @property
+    def port_type(self) -> PortType:
+        return PORT_TYPES[self.type]
+
+
+@dataclass(frozen=True)
+class Output:
+    """An output port of a given port type."""
+
+    type: str
+    description: str = ""
+
+    @property
+    def port_type(self) -> PortType:
+        return PORT_TYPES[self.type]
+
+
+class Node:
+    """Base class of every node type.
+
+    Class attributes
+    ----------------
+    type_name : str
+        The name used in graph files; defaults to the class name.
+    category : str
+        Palette group in the editor.
+    inputs, outputs : dict
+        Port name to :class:`Input` / :class:`Output`.
+    view_dependent : bool
+        Whether the result depends on the camera (and frame size).  Only such nodes
+        re-run when the view changes.
+    Params : type[NodeParams]
+        The parameter model; its ``Field`` constraints drive validation, the docs and
+        the editor's widgets.
+    """
+
+    type_name: ClassVar[str] = ""
+    category: ClassVar[str] = "General"
+    inputs: ClassVar[dict[str, Input]] = {}
+    outputs: ClassVar[dict[str, Output]] = {}
+    view_dependent: ClassVar[bool] = False
+
+    class Params(NodeParams):
+        pass
+
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        if not cls.__dict__.get("type_name"):
+            cls.type_name = cls.__name__
+
+    def __init__(self, params: NodeParams | dict | None = None, node_id: str = ""):
+        if params is None:
+            params = {}
+        if isinstance(params, dict):
+            params = self.Params.model_validate(params)
+        self.params = params
+        self.id = node_id or self.type_name
+
+    @classmethod
+    def description(cls) -> str:
+        """The first paragraph of the class docstring."""
+        doc = inspect.getdoc(cls) or ""
+        return doc.split("\n\n")[0].replace("\n", " ").strip()
+
+    def check(self, ctx: "Any") -> list[str]:
+        """Problems found without running (a missing file, say); one message each.
+
+        ``ctx`` offers ``resolve_path``.  The default finds none.
+        """
+        return []
+
+    def cache_token(self, ctx: "Any") -> Any:
+        """Extra state the result depends on beyond params and inputs (a file's mtime)."""
+        return None
+
+    def run(self, ctx: "Any", **inputs: Any) -> dict[str, Any]:  # pragma: no cover - abstract
+        raise TypeError(f"{type(self).__name__} does not define run()")

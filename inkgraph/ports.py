@@ -1,0 +1,279 @@
+"""Port types and the values that travel along links.
+
+A port type is a name plus the Python class of the value a node must put on such a
+port.  Values keep their payload on the GPU (moderngl buffers and textures); the only
+CPU-side parts are small metadata (bounds, affines, camera matrices) and, for the
+CPU-born source types `Volume` and `Streamlines`, the arrays they were read from.
+
+Compatibility is by subtype: a ``Mask`` or ``Image`` output may feed a ``Texture``
+input, never the other way round.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "PortType",
+    "PORT_TYPES",
+    "port_type",
+    "VolumeData",
+    "MeshData",
+    "StreamlinesData",
+    "GBufferData",
+    "TextureData",
+    "Camera",
+]
+
+
+@dataclass
+class Camera:
+    """The camera a view-dependent result was made with.
+
+    Attributes
+    ----------
+    view : (4, 4) ndarray
+        World (RAS mm) to eye space.
+    proj : (4, 4) ndarray
+        Eye to clip space (already restricted to a tile, when tiled).
+    size : (int, int)
+        Framebuffer width and height in pixels (after supersampling).
+    px_per_mm : float
+        Pixels per millimetre at the scene centre's depth.
+    pixel_scale : float
+        Output-pixel to framebuffer-pixel factor (supersampling times DPI scale);
+        mark sizes given in output pixels are multiplied by it.
+    eye : (3,) ndarray
+        Camera position in world space.
+    center : (3,) ndarray
+        Scene centre.
+    orthographic : bool
+    """
+
+    view: np.ndarray
+    proj: np.ndarray
+    size: tuple[int, int]
+    px_per_mm: float
+    pixel_scale: float
+    eye: np.ndarray
+    center: np.ndarray
+    near: float
+    far: float
+    orthographic: bool = False
+
+    @property
+    def view_proj(self) -> np.ndarray:
+        return self.proj @ self.view
+
+    def gl(self, matrix: np.ndarray) -> bytes:
+        """A matrix as the column-major float32 bytes a GLSL ``mat4`` uniform takes."""
+        return np.ascontiguousarray(matrix.T, dtype="f4").tobytes()
+
+
+@dataclass
+class VolumeData:
+    """A scalar 3D volume placed in world RAS millimetres.
+
+    Attributes
+    ----------
+    array : (I, J, K) float32 ndarray
+        Voxel values in the file's voxel order.
+    affine : (4, 4) ndarray
+        Voxel indices to world RAS mm.
+    source : str
+        Where it came from (a file path), for messages.
+    """
+
+    array: np.ndarray
+    affine: np.ndarray
+    source: str = ""
+    _texture: Any = field(default=None, repr=False)
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """(2, 3) world-space axis-aligned bounds of the voxel grid's corners."""
+        shape = np.array(self.array.shape[:3]) - 1
+        corners = np.array([[i, j, k] for i in (0, shape[0]) for j in (0, shape[1]) for k in (0, shape[2])], float)
+        world = corners @ self.affine[:3, :3].T + self.affine[:3, 3]
+        return np.stack([world.min(0), world.max(0)])
+
+    def texture(self, ctx):
+        """The volume as a single-channel float 3D texture, uploaded once."""
+        if self._texture is None:
+            data = np.asfortranarray(self.array, dtype="f4")
+            tex = ctx.texture3d(self.array.shape[:3], 1, data.tobytes(order="F"), dtype="f4")
+            tex.filter = (0x2601, 0x2601)  # GL_LINEAR
+            tex.repeat_x = tex.repeat_y = tex.repeat_z = False
+            self._texture = tex
+        return self._texture
+
+    def release(self) -> None:
+        if self._texture is not None:
+            self._texture.release()
+            self._texture = None
+
+
+@dataclass
+class MeshData:
+    """A triangle soup on the GPU, in world millimetres.
+
+    Attributes
+    ----------
+    buffer : moderngl.Buffer
+        Interleaved float32 ``(x, y, z, nx, ny, nz)`` per vertex, three vertices a triangle.
+    n_vertices : int
+    bounds : (2, 3) ndarray
+        World-space bounds; ``nan`` for an empty mesh.
+    object_id : int
+        Identifier written into the G-buffer so downstream nodes can treat objects apart.
+    """
+
+    buffer: Any
+    n_vertices: int
+    bounds: np.ndarray
+    object_id: int = 1
+    name: str = ""
+
+    @property
+    def n_triangles(self) -> int:
+        return self.n_vertices // 3
+
+    @property
+    def empty(self) -> bool:
+        return self.n_vertices == 0
+
+
+@dataclass
+class StreamlinesData:
+    """Polylines in world RAS millimetres, with their points on the GPU.
+
+    Attributes
+    ----------
+    points : (N, 3) float32 ndarray
+        All points, streamline after streamline (kept: streamlines are CPU-born).
+    offsets : (S,) int64 ndarray
+        Index of each streamline's first point.
+    lengths : (S,) int64 ndarray
+        Number of points of each streamline.
+    buffer : moderngl.Buffer or None
+        ``points`` uploaded once, for vertex pulling.
+    """
+
+    points: np.ndarray
+    offsets: np.ndarray
+    lengths: np.ndarray
+    buffer: Any = None
+    source: str = ""
+
+    @property
+    def n_streamlines(self) -> int:
+        return int(len(self.lengths))
+
+    @property
+    def bounds(self) -> np.ndarray:
+        if len(self.points) == 0:
+            return np.full((2, 3), np.nan)
+        return np.stack([self.points.min(0), self.points.max(0)]).astype(float)
+
+
+@dataclass
+class GBufferData:
+    """Deferred-shading buffers of one view (paper §3.2.2).
+
+    Attributes
+    ----------
+    position : moderngl.Texture
+        RGBA32F: world position xyz and the object id in w (0 = background).
+    normal : moderngl.Texture
+        RGBA16F: world normal xyz, eye-space linear depth in w.
+    depth : moderngl.Texture
+        The depth attachment (window-space depth, 0..1).
+    camera : Camera
+    """
+
+    position: Any
+    normal: Any
+    depth: Any
+    camera: Camera
+
+    @property
+    def size(self) -> tuple[int, int]:
+        return self.camera.size
+
+
+@dataclass
+class TextureData:
+    """A 2D texture with its format, as carried by ``Texture``, ``Mask`` and ``Image`` ports.
+
+    Attributes
+    ----------
+    texture : moderngl.Texture
+    camera : Camera or None
+        The camera of the view it was rendered for, when view-dependent.
+    """
+
+    texture: Any
+    camera: Camera | None = None
+    display: str = "value"  # "ink": 1 means ink, shown dark on white when looked at
+
+    @property
+    def size(self) -> tuple[int, int]:
+        return self.texture.size
+
+    @property
+    def components(self) -> int:
+        return self.texture.components
+
+    @property
+    def dtype(self) -> str:
+        return self.texture.dtype
+
+
+@dataclass(frozen=True)
+class PortType:
+    """A port type: its name, the value class it carries and its supertype."""
+
+    name: str
+    value_class: type
+    description: str
+    parent: "PortType | None" = None
+
+    def accepts(self, other: "PortType") -> bool:
+        """Whether an output of type ``other`` may be linked into an input of this type."""
+        t: PortType | None = other
+        while t is not None:
+            if t.name == self.name:
+                return True
+            t = t.parent
+        return False
+
+    def __str__(self) -> str:
+        return self.name
+
+
+_TEXTURE = PortType("Texture", TextureData, "A 2D GPU texture of any format.")
+PORT_TYPES: dict[str, PortType] = {
+    t.name: t
+    for t in (
+        PortType("Volume", VolumeData, "A 3D scalar array with its voxel-to-world affine."),
+        PortType("Mesh", MeshData, "A GPU triangle soup in world millimetres."),
+        PortType("Streamlines", StreamlinesData, "Polylines (fiber tracts) in world millimetres."),
+        PortType("GBuffer", GBufferData, "32-bit float world positions, normals, depth and object ids of one view."),
+        _TEXTURE,
+        PortType("Mask", TextureData, "A single-channel coverage or label texture (0..1).", _TEXTURE),
+        PortType("Image", TextureData, "An RGBA8 colour image.", _TEXTURE),
+    )
+}
+
+
+def port_type(name: str) -> PortType:
+    """Look a port type up by name.
+
+    Raises
+    ------
+    KeyError
+        For an unknown name.
+    """
+    return PORT_TYPES[name]

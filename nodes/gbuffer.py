@@ -1,0 +1,59 @@
+"""`GBuffer`: rasterise surfaces into deferred-shading buffers (paper §3.2.2)."""
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+from pydantic import Field
+
+from inkgraph.node import Input, Node, NodeParams, Output
+from inkgraph.ports import GBufferData
+
+__all__ = ["GBuffer"]
+
+
+class GBuffer(Node):
+    """Render one or more meshes into a G-buffer of the current view.
+
+    World positions are kept as 32-bit floats (the paper notes that lower precision
+    gives jagged hatching lines when zooming in); each mesh writes its object id so
+    later passes can treat objects apart.
+    """
+
+    category = "Rendering"
+    view_dependent = True
+    inputs = {"meshes": Input("Mesh", multiple=True, description="Surfaces to rasterise, each with its object id.")}
+    outputs = {"gbuffer": Output("GBuffer", "Positions (RGBA32F, id in w), normals (depth in w), depth.")}
+
+    class Params(NodeParams):
+        pass
+
+    def run(self, ctx, meshes):
+        cam = ctx.camera
+        size = cam.size
+        pos = ctx.texture(size, 4, "f4")
+        nrm = ctx.texture(size, 4, "f2")
+        depth = ctx.texture(size, depth=True)
+        prog = ctx.program("gbuffer")
+        with ctx.target([pos, nrm], depth, clear=(0.0, 0.0, 0.0, 0.0)):
+            ctx.ctx.enable(moderngl.DEPTH_TEST)
+            ctx.ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
+            prog["u_view"].write(cam.gl(cam.view))
+            prog["u_proj"].write(cam.gl(cam.proj))
+            _set(prog, "u_eye", tuple(float(x) for x in cam.eye))
+            fwd = cam.center - cam.eye
+            _set(prog, "u_view_dir", tuple(float(x) for x in fwd / np.linalg.norm(fwd)))
+            _set(prog, "u_orthographic", cam.orthographic)
+            for mesh in meshes:
+                if mesh.empty:
+                    continue
+                _set(prog, "u_object_id", float(mesh.object_id))
+                vao = ctx.ctx.vertex_array(prog, [(mesh.buffer, "3f 3f", "a_position", "a_normal")])
+                vao.render(moderngl.TRIANGLES, vertices=mesh.n_vertices)
+                vao.release()
+            ctx.ctx.disable(moderngl.DEPTH_TEST)
+        return {"gbuffer": GBufferData(pos, nrm, depth, cam)}
+
+
+def _set(prog, name, value):
+    if name in prog:
+        prog[name].value = value

@@ -1,0 +1,94 @@
+"""`HatchLayer`: slice-based hatching guided by ambient occlusion (paper §3.2.2-3.2.3)."""
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from inkgraph.node import Input, Node, NodeParams, Output
+from inkgraph.ports import TextureData
+from inkgraph.view import Vec3
+
+__all__ = ["HatchLayer"]
+
+
+class HatchLayer(Node):
+    """Hatch surfaces with lines where parallel cutting planes cross them.
+
+    Each entry of ``directions`` is the normal of one family of planes, a layer; the
+    first layer appears where the ambient occlusion falls below ``lit``, each further
+    (cross-hatching) layer ``step`` darker, and below ``dark`` the lines widen until
+    they merge.  ``width`` and ``spacing`` are in output pixels: the plane spacing
+    adapts to the zoom so the lines keep their on-screen density (paper Fig. 4).
+    """
+
+    category = "Stylisation"
+    view_dependent = True
+    inputs = {
+        "gbuffer": Input("GBuffer"),
+        "ao": Input("Texture", required=False, description="Ambient occlusion (1 = lit); without it every layer hatches."),
+    }
+    outputs = {"ink": Output("Mask", "Ink coverage, R8: 1 = ink.")}
+
+    class Params(NodeParams):
+        spacing: float = Field(7.0, ge=1.5, le=400, description="Distance between lines, output pixels at the scene centre.")
+        width: float = Field(1.25, ge=0.5, le=40, description="Line width in output pixels.")
+        directions: list[Vec3] = Field(default_factory=lambda: [(0.0, 0.0, 1.0), (1.0, 0.0, 0.3)], min_length=1, max_length=4, description="Plane normal of each layer (world RAS); later layers cross-hatch darker regions.")
+        ao_guided: bool = Field(True, description="Let ambient occlusion decide where each layer is drawn.")
+        lit: float = Field(0.8, ge=0, le=1, description="Occlusion value at and above which no line is drawn.")
+        step: float = Field(0.15, ge=0, le=1, description="How much darker each further layer starts.")
+        dark: float = Field(0.25, ge=0, le=1, description="Below this value lines widen towards solid black.")
+        dark_gain: float = Field(2.0, ge=0, le=20, description="Line widening at full occlusion (1 + gain).")
+        offset: float = Field(0.0, ge=-1000, le=1000, description="Shift of the planes along their normals, mm.")
+        objects: list[int] = Field(default_factory=list, description="Object ids to hatch; empty = all.")
+
+        @field_validator("directions")
+        @classmethod
+        def _nonzero(cls, v):
+            for i, d in enumerate(v):
+                if np.linalg.norm(d) < 1e-9:
+                    raise ValueError(f"direction {i} is the zero vector")
+            return v
+
+        @field_validator("objects")
+        @classmethod
+        def _ids(cls, v):
+            for i in v:
+                if not 1 <= i <= 255:
+                    raise ValueError(f"object id {i} is outside 1..255")
+            return v
+
+    def run(self, ctx, gbuffer, ao=None):
+        p = self.params
+        cam = gbuffer.camera
+        size = cam.size
+        ink = ctx.texture(size, 1, "f1")
+        prog = ctx.program("hatch")
+        normals = np.zeros((4, 3), "f4")
+        for i, d in enumerate(p.directions):
+            normals[i] = np.asarray(d) / np.linalg.norm(d)
+        mask = np.zeros(8, "u4")
+        for i in p.objects or range(1, 256):
+            mask[i >> 5] |= np.uint32(1 << (i & 31))
+        with ctx.target([ink]):
+            gbuffer.position.filter = (ctx.ctx.LINEAR, ctx.ctx.LINEAR)
+            gbuffer.position.use(0)
+            prog["t_position"].value = 0
+            guided = p.ao_guided and ao is not None
+            if ao is not None:
+                ao.texture.use(1)
+                prog["t_ao"].value = 1
+            prog["u_size"].value = (float(size[0]), float(size[1]))
+            prog["u_spacing"].value = p.spacing * cam.pixel_scale / cam.px_per_mm
+            prog["u_offset"].value = p.offset
+            prog["u_radius"].value = p.width * cam.pixel_scale
+            prog["u_normals"].write(normals.tobytes())
+            prog["u_layers"].value = len(p.directions)
+            prog["u_ao_guided"].value = guided
+            prog["u_lit"].value = p.lit
+            prog["u_step"].value = p.step
+            prog["u_dark"].value = p.dark
+            prog["u_dark_gain"].value = p.dark_gain
+            prog["u_objects"].write(mask.tobytes())
+            ctx.gpu.draw_fullscreen(prog)
+            gbuffer.position.filter = (ctx.ctx.NEAREST, ctx.ctx.NEAREST)
+        return {"ink": TextureData(ink, cam, display="ink")}

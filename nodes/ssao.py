@@ -1,0 +1,96 @@
+"""`SSAO`: screen-space ambient occlusion, the sole illumination (paper §3.2.3)."""
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field
+
+from inkgraph.node import Input, Node, NodeParams, Output
+from inkgraph.ports import TextureData
+
+__all__ = ["SSAO", "ssao_kernel"]
+
+
+def ssao_kernel(n: int, seed: int = 7) -> np.ndarray:
+    """``(n, 3)`` sample offsets in the unit hemisphere around +z, denser near the centre.
+
+    Fixed seed: the same kernel, hence the same image, every run.
+    """
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        v = rng.uniform(-1, 1, 3)
+        v[2] = abs(v[2])
+        norm = np.linalg.norm(v)
+        if 0.1 < norm <= 1 and v[2] > 0.15 * norm:
+            out.append(v / norm)
+    k = np.array(out)
+    scale = np.linspace(0, 1, n) ** 2 * 0.9 + 0.1
+    rng2 = np.random.default_rng(seed + 1)
+    return (k * (scale * rng2.uniform(0.6, 1.0, n))[:, None]).astype("f4")
+
+
+class SSAO(Node):
+    """Screen-space ambient occlusion of a G-buffer, as an 8-bit texture (1 = fully lit).
+
+    Deterministic (a fixed kernel and a fixed 4x4 rotation pattern) and unblurred, as
+    in the paper; may be computed at half resolution.
+    """
+
+    category = "Shading"
+    view_dependent = True
+    inputs = {"gbuffer": Input("GBuffer")}
+    outputs = {"ao": Output("Texture", "Ambient accessibility, R8: 1 lit, 0 fully occluded.")}
+
+    class Params(NodeParams):
+        radius: float = Field(12.0, gt=0, le=200, description="Sampling radius in world mm.")
+        samples: int = Field(16, ge=4, le=64, description="Hemisphere samples per pixel.")
+        bias: float = Field(0.3, ge=0, le=20, description="Depth bias in mm against self-occlusion.")
+        intensity: float = Field(3.0, gt=0, le=10, description="Exponent applied to the accessibility (higher = darker).")
+        rim: float = Field(0.6, ge=0, le=1, description="Darken towards silhouettes (edge cueing); 0 = pure ambient occlusion.")
+        rim_power: float = Field(3.0, gt=0, le=16, description="How close to the silhouette the rim darkening stays.")
+        half_resolution: bool = Field(False, description="Compute at half resolution (paper §3.2.3).")
+        denoise: bool = Field(True, description="Average out the 4x4 rotation pattern (depth-aware), so gated hatching is not dashed.")
+
+    def run(self, ctx, gbuffer):
+        p = self.params
+        cam = gbuffer.camera
+        w, h = cam.size
+        out_size = ((w + 1) // 2, (h + 1) // 2) if p.half_resolution else (w, h)
+        ao = ctx.texture(out_size, 1, "f1")
+        raw = ctx.gpu.pool.acquire(out_size, 1, "f1") if p.denoise else ao
+        prog = ctx.program("ssao")
+        kernel = np.zeros((64, 3), "f4")
+        kernel[: p.samples] = ssao_kernel(p.samples)
+        with ctx.target([raw]):
+            gbuffer.position.use(0)
+            gbuffer.normal.use(1)
+            prog["t_position"].value = 0
+            prog["t_normal"].value = 1
+            prog["u_view"].write(cam.gl(cam.view))
+            prog["u_proj"].write(cam.gl(cam.proj))
+            prog["u_size"].value = (float(w), float(h))
+            prog["u_out_size"].value = (float(out_size[0]), float(out_size[1]))
+            prog["u_radius"].value = p.radius
+            prog["u_bias"].value = p.bias
+            prog["u_intensity"].value = p.intensity
+            prog["u_samples"].value = p.samples
+            prog["u_kernel"].write(kernel.tobytes())
+            prog["u_rim"].value = p.rim
+            prog["u_rim_power"].value = p.rim_power
+            ctx.gpu.draw_fullscreen(prog)
+        if p.denoise:
+            blur = ctx.program("ssao_denoise")
+            with ctx.target([ao]):
+                raw.use(0)
+                gbuffer.position.use(1)
+                gbuffer.normal.use(2)
+                blur["t_ao"].value = 0
+                blur["t_position"].value = 1
+                blur["t_normal"].value = 2
+                blur["u_size"].value = (float(out_size[0]), float(out_size[1]))
+                blur["u_gsize"].value = (float(w), float(h))
+                blur["u_depth_tolerance"].value = p.radius
+                ctx.gpu.draw_fullscreen(blur)
+            ctx.gpu.pool.release(raw)
+        ao.filter = (ctx.ctx.LINEAR, ctx.ctx.LINEAR)
+        return {"ao": TextureData(ao, cam)}

@@ -1,0 +1,71 @@
+"""`SurfaceSource`: a segmented surface from GIFTI, FreeSurfer, or a label volume."""
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+from pydantic import Field
+
+from inkgraph.errors import DataError
+from inkgraph.meshes import marching_cubes_world, mesh_to_gpu
+from inkgraph.node import Node, NodeParams, Output
+from inkgraph.readers import file_token, looks_like_volume, read_surface, read_volume
+
+__all__ = ["SurfaceSource"]
+
+
+class SurfaceSource(Node):
+    """Read a surface: GIFTI (.gii), FreeSurfer (lh.pial...), or a label/mask volume.
+
+    A volume is turned into a surface by marching cubes around the voxels equal to
+    ``label`` (or all non-zero voxels), optionally smoothed first (the paper smoothed
+    its tumour, §4.2).
+    """
+
+    category = "Sources"
+    outputs = {"mesh": Output("Mesh", "Triangle soup in world mm.")}
+
+    class Params(NodeParams):
+        path: str = Field("builtin:synthetic/skull_synthetic.nii.gz", min_length=1, description="GIFTI, FreeSurfer surface, or NIfTI/MGZ label volume.", json_schema_extra={"format": "path", "file_kinds": "surface"})
+        label: Optional[int] = Field(None, description="For a label volume: the label to extract (default: every non-zero voxel).")
+        smooth: float = Field(1.0, ge=0, le=10, description="For a volume: Gaussian smoothing of the mask before extraction, in voxels.")
+        object_id: int = Field(2, ge=1, le=255, description="Object id written into the G-buffer.")
+
+    def _mask(self, path):
+        vol = read_volume(path)
+        mask = (vol.array == self.params.label) if self.params.label is not None else (vol.array != 0)
+        if not mask.any():
+            what = f"label {self.params.label}" if self.params.label is not None else "non-zero voxels"
+            raise DataError(f"{path}: has no {what}")
+        return vol, mask
+
+    def check(self, ctx) -> list[str]:
+        path = ctx.resolve_path(self.params.path)
+        try:
+            if looks_like_volume(path):
+                self._mask(path)
+            else:
+                read_surface(path)
+        except DataError as e:
+            return [str(e)]
+        return []
+
+    def cache_token(self, ctx):
+        return file_token(ctx.resolve_path(self.params.path))
+
+    def run(self, ctx):
+        path = ctx.resolve_path(self.params.path)
+        if looks_like_volume(path):
+            vol, mask = self._mask(path)
+            field = mask.astype(np.float32)
+            if self.params.smooth > 0:
+                from scipy.ndimage import gaussian_filter
+
+                field = gaussian_filter(field, self.params.smooth)
+            field = np.pad(field, 1)  # close the surface where the mask touches the grid's edge
+            affine = vol.affine.copy()
+            affine[:3, 3] -= affine[:3, :3] @ np.ones(3)
+            verts, faces, normals = marching_cubes_world(field, affine, 0.5)
+            return {"mesh": mesh_to_gpu(ctx, verts, faces, normals, self.params.object_id, self.id)}
+        verts, faces = read_surface(path)
+        return {"mesh": mesh_to_gpu(ctx, verts, faces, None, self.params.object_id, self.id)}

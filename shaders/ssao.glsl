@@ -1,0 +1,61 @@
+// Screen-space ambient occlusion (paper §3.2.3, after Shanmugam & Arikan 2007):
+// hemisphere samples around each pixel's normal, tested against the G-buffer's depth.
+// The rotation of the kernel comes from a fixed 4x4 Bayer pattern, so the result is
+// the same every run; no blur (the paper found the noise harmless under hatching).
+#include "lib/fullscreen.glsl"
+
+#if defined FRAGMENT_SHADER
+#include "lib/camera.glsl"
+uniform sampler2D t_position;   // xyz world, w object id
+uniform sampler2D t_normal;     // xyz world normal, w eye depth
+uniform vec2 u_out_size;        // size of the AO target (half resolution allowed)
+uniform float u_radius;         // mm
+uniform float u_bias;           // mm
+uniform float u_intensity;
+uniform int u_samples;
+uniform vec3 u_kernel[64];
+uniform float u_rim;            // edge cueing towards silhouettes (Tarini et al. 2006)
+uniform float u_rim_power;
+in vec2 v_uv;
+layout(location = 0) out float f_ao;
+
+const float BAYER[16] = float[16](0.0, 8.0, 2.0, 10.0, 12.0, 4.0, 14.0, 6.0,
+                                  3.0, 11.0, 1.0, 9.0, 15.0, 7.0, 13.0, 5.0);
+
+void main() {
+    ivec2 gsize = ivec2(u_size);
+    ivec2 px = ivec2(gl_FragCoord.xy / u_out_size * u_size);
+    px = clamp(px, ivec2(0), gsize - 1);
+    vec4 pos = texelFetch(t_position, px, 0);
+    if (pos.w < 0.5) { f_ao = 1.0; return; }
+    vec3 n = normalize(mat3(u_view) * texelFetch(t_normal, px, 0).xyz);
+    vec3 p = (u_view * vec4(pos.xyz, 1.0)).xyz;
+    ivec2 b = ivec2(gl_FragCoord.xy) & 3;
+    float a = (BAYER[b.y * 4 + b.x] + 0.5) / 16.0 * 6.28318530718;
+    vec3 r = vec3(cos(a), sin(a), 0.0);
+    if (abs(dot(r, n)) > 0.99) r = vec3(0.0, cos(a), sin(a));
+    vec3 t = normalize(r - n * dot(r, n));
+    mat3 tbn = mat3(t, cross(n, t), n);
+    float occlusion = 0.0;
+    for (int i = 0; i < u_samples; ++i) {
+        vec3 q = p + tbn * u_kernel[i] * u_radius;
+        vec4 clip = u_proj * vec4(q, 1.0);
+        vec2 uv = clip.xy / clip.w * 0.5 + 0.5;
+        if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
+        vec4 s = texelFetch(t_normal, ivec2(uv * u_size), 0);
+        if (texelFetch(t_position, ivec2(uv * u_size), 0).w < 0.5) continue;  // background occludes nothing
+        float scene_depth = s.w;
+        float sample_depth = -q.z;
+        float range = smoothstep(0.0, 1.0, u_radius / max(abs(-p.z - scene_depth), 1e-4));
+        occlusion += (scene_depth <= sample_depth - u_bias ? 1.0 : 0.0) * range;
+    }
+    float ao = 1.0 - occlusion / float(u_samples);
+    // The paper's SSAO also darkened silhouette rims (§6); a facing-ratio term gives that
+    // reliably: 1 where the surface faces the viewer, 0 where it is seen edge-on.
+    vec3 to_eye = normalize(-p);
+    if (u_proj[3][3] > 0.5) to_eye = vec3(0.0, 0.0, 1.0);   // orthographic
+    float facing = clamp(abs(dot(n, to_eye)), 0.0, 1.0);
+    ao *= 1.0 - u_rim * pow(1.0 - facing, u_rim_power);
+    f_ao = pow(clamp(ao, 0.0, 1.0), u_intensity);
+}
+#endif

@@ -1,0 +1,134 @@
+"""Execution with caching: exactly the affected chain re-runs; resources stay bounded."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import inkgraph
+from inkgraph import Executor, FrameRequest, ParamError
+
+from conftest import ball_graph
+
+
+@pytest.fixture
+def ball(write_graph, gl):
+    return inkgraph.load(write_graph(ball_graph()))
+
+
+def counts(ex):
+    return ex.run_counts()
+
+
+def test_a_hatching_change_reruns_neither_extraction_nor_gbuffer(ball):
+    ex = Executor(ball)
+    req = FrameRequest.make(ball)
+    ex.render(req)
+    assert counts(ex) == {n: 1 for n in ball.nodes}
+    g = ball.copy()
+    g.nodes["hatch"].params["spacing"] = 9.0
+    ex.update(g)
+    ex.render(req)
+    c = counts(ex)
+    assert c["vol"] == c["iso"] == c["gb"] == c["ao"] == 1
+    assert c["hatch"] == c["out"] == 2
+
+
+def test_a_camera_change_reruns_the_view_dependent_nodes_only(ball):
+    ex = Executor(ball)
+    ex.render(FrameRequest.make(ball))
+    view = ball.view.model_copy(update={"azimuth": 75.0})
+    ex.render(FrameRequest.make(ball, view=view))
+    c = counts(ex)
+    assert c["vol"] == c["iso"] == 1
+    assert c["gb"] == c["ao"] == c["hatch"] == c["out"] == 2
+
+
+def test_the_same_request_runs_nothing(ball):
+    ex = Executor(ball)
+    req = FrameRequest.make(ball)
+    a = ex.render_array(req)
+    b = ex.render_array(req)
+    assert counts(ex) == {n: 1 for n in ball.nodes}
+    assert np.array_equal(a, b)
+
+
+def test_a_threshold_change_reruns_extraction_and_downstream(ball):
+    ex = Executor(ball)
+    req = FrameRequest.make(ball)
+    ex.render(req)
+    g = ball.copy()
+    g.nodes["iso"].params["threshold"] = 40.0
+    ex.update(g)
+    ex.render(req)
+    c = counts(ex)
+    assert c["vol"] == 1 and c["iso"] == 2 and c["gb"] == 2
+
+
+def test_only_the_requested_output_chain_runs(ball):
+    ex = Executor(ball)
+    ex.render(FrameRequest.make(ball), ["gb.gbuffer"])
+    c = counts(ex)
+    assert c["gb"] == 1 and c["hatch"] == 0 and c["out"] == 0
+
+
+def test_renders_are_identical_pixel_for_pixel(ball):
+    a = Executor(ball).render_array(FrameRequest.make(ball))
+    b = Executor(ball.copy()).render_array(FrameRequest.make(ball))
+    assert np.array_equal(a, b)
+
+
+def test_many_frames_do_not_grow_gpu_memory(ball, gl):
+    ex = Executor(ball)
+    for i in range(5):
+        ex.render(FrameRequest.make(ball, view=ball.view.model_copy(update={"azimuth": i * 10.0})))
+    allocated, live = gl.pool.allocated, gl.pool.live
+    for i in range(40):
+        ex.render(FrameRequest.make(ball, view=ball.view.model_copy(update={"azimuth": 50 + i * 7.0})))
+    assert gl.pool.allocated == allocated
+    assert gl.pool.live == live
+    ex.release()
+
+
+def test_figure_is_white_with_ink_on_the_surface_only(ball):
+    ex = Executor(ball)
+    req = FrameRequest.make(ball)
+    img = ex.render_array(req)
+    obj = ex.render_array(req, "gb.gbuffer")
+    background = (obj[..., :3] == 255).all(-1)
+    ink = img[..., 0] < 128
+    assert img.shape == (128, 160, 4)
+    assert (img[background][:, :3] == 255).all()
+    assert ink.any()
+    assert not (ink & background).any()
+    assert set(np.unique(img[..., :3])) <= set(range(256))
+    # black ink on white: gray levels only
+    assert (img[..., 0] == img[..., 1]).all() and (img[..., 1] == img[..., 2]).all()
+
+
+def test_supersampling_keeps_the_output_size(ball):
+    img = ball.render(size=(80, 64), ssaa=2)
+    assert img.shape == (64, 80, 4)
+
+
+@pytest.mark.parametrize("size", [(0, 10), (10, -1)])
+def test_impossible_sizes(ball, size):
+    with pytest.raises(ParamError, match="at least 1 pixel"):
+        FrameRequest.make(ball, size=size)
+
+
+def test_a_size_beyond_the_gpu_limit_fails_before_allocating(ball, gl):
+    limit = gl.max_texture_size
+    ex = Executor(ball)
+    allocated = gl.pool.allocated
+    with pytest.raises(ParamError, match=f"needs a {limit + 1}x16 framebuffer; this GPU's limit is {limit}x{limit} pixels"):
+        ex.render(FrameRequest.make(ball, size=(limit + 1, 16)))
+    assert gl.pool.allocated == allocated
+    assert ex.run_counts() == {n: 0 for n in ball.nodes}
+
+
+def test_every_intermediate_can_be_looked_at(ball):
+    for port in ("gb.gbuffer", "ao.ao", "hatch.ink", "out.image"):
+        img = ball.render(output=port)
+        assert img.shape == (128, 160, 4) and img.dtype == np.uint8
+    with pytest.raises(ParamError, match="output 'iso.mesh' is a Mesh, not an image"):
+        ball.render(output="iso.mesh")
