@@ -1,0 +1,1 @@
+"""Bundled default dataset for inkgraph (see PROVENANCE.md)."""
