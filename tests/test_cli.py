@@ -182,7 +182,7 @@ def test_the_process_exits_2_without_a_traceback(tmp_path):
     out = tmp_path / "o.png"
     p = subprocess.run(
         [sys.executable, "-m", "inkgraph.cli", "render", str(presets_root() / "hatched_brain.json"), "-o", str(out), "--size", "0x0"],
-        capture_output=True, text=True,
+        capture_output=True, text=True, cwd=tmp_path,  # not the checkout: test the installed package
     )
     assert p.returncode == 2
     assert p.stderr == "error: --size '0x0': width and height must be at least 1 pixel\n"
@@ -197,7 +197,7 @@ def test_default_preset_renders(tmp_path):
     for args in ([], ["--output", "gbuffer.gbuffer"]):
         target = out if not args else mask
         p = subprocess.run([sys.executable, "-m", "inkgraph.cli", "render", str(preset), "-o", str(target), "--size", "234x222", "--ssaa", "1"] + args,
-                           capture_output=True, text=True)
+                           capture_output=True, text=True, cwd=tmp_path)
         assert p.returncode == 0, p.stderr
     img = np.asarray(Image.open(out).convert("L"))
     obj = ~(np.asarray(Image.open(mask).convert("RGB")) == 255).all(-1)
