@@ -1,6 +1,9 @@
 """`HatchLayer`: slice-based hatching guided by ambient occlusion (paper §3.2.2-3.2.3)."""
 from __future__ import annotations
 
+import math
+from typing import Literal
+
 import numpy as np
 from pydantic import Field, field_validator
 
@@ -14,11 +17,13 @@ __all__ = ["HatchLayer"]
 class HatchLayer(Node):
     """Hatch surfaces with lines where parallel cutting planes cross them.
 
-    Each entry of ``directions`` is the normal of one family of planes, a layer; the
-    first layer appears where the ambient occlusion falls below ``lit``, each further
-    (cross-hatching) layer ``step`` darker, and below ``dark`` the lines widen until
-    they merge.  ``width`` and ``spacing`` are in output pixels: the plane spacing
-    adapts to the zoom so the lines keep their on-screen density (paper Fig. 4).
+    Each entry of ``directions`` is the normal of one family of cutting surfaces, a
+    layer; the first layer appears where the ambient occlusion falls below ``lit``,
+    each further (cross-hatching) layer ``step`` darker, and below ``dark`` the lines
+    widen until they merge (paper Fig. 6).  ``width`` and ``spacing`` are in output
+    pixels, and the spacing adapts to the zoom so the tone stays the same: with
+    ``zoom_adapt='octaves'`` lines stay put on the surface and new ones grow in
+    between as one zooms in (paper Fig. 4).
     """
 
     category = "Stylisation"
@@ -39,6 +44,10 @@ class HatchLayer(Node):
         dark: float = Field(0.25, ge=0, le=1, description="Below this value lines widen towards solid black.")
         dark_gain: float = Field(2.0, ge=0, le=20, description="Line widening at full occlusion (1 + gain).")
         offset: float = Field(0.0, ge=-1000, le=1000, description="Shift of the planes along their normals, mm.")
+        surface: Literal["planes", "folded", "cylinders", "spheres"] = Field("planes", description="Cutting surfaces: planes P.N; folded |P-C|.N (the paper's rounded variant); cylinders about N; spheres about the scene centre C.")
+        zoom_adapt: Literal["octaves", "continuous"] = Field("octaves", description="Keep lines in place and add new ones between them (octaves), or rescale the spacing continuously (the paper's simple method).")
+        wobble: float = Field(0.0, ge=0, le=1, description="Hand-drawn look: stable noise displacing lines, as a fraction of the spacing (paper §4.3 future work).")
+        wobble_scale: float = Field(12.0, gt=0, le=500, description="Size of the wobble's noise features, mm.")
         objects: list[int] = Field(default_factory=list, description="Object ids to hatch; empty = all.")
 
         @field_validator("directions")
@@ -78,7 +87,13 @@ class HatchLayer(Node):
                 ao.texture.use(1)
                 prog["t_ao"].value = 1
             prog["u_size"].value = (float(size[0]), float(size[1]))
-            prog["u_spacing"].value = p.spacing * cam.pixel_scale / cam.px_per_mm
+            spacing, blend = self.spacing_mm(cam)
+            prog["u_spacing"].value = spacing
+            prog["u_blend"].value = blend
+            prog["u_surface"].value = ["planes", "folded", "cylinders", "spheres"].index(p.surface)
+            prog["u_center"].value = tuple(float(x) for x in cam.center)
+            prog["u_wobble"].value = p.wobble
+            prog["u_wobble_scale"].value = p.wobble_scale
             prog["u_offset"].value = p.offset
             prog["u_radius"].value = p.width * cam.pixel_scale
             prog["u_normals"].write(normals.tobytes())
@@ -92,3 +107,18 @@ class HatchLayer(Node):
             ctx.gpu.draw_fullscreen(prog)
             gbuffer.position.filter = (ctx.ctx.NEAREST, ctx.ctx.NEAREST)
         return {"ink": TextureData(ink, cam, display="ink")}
+
+    def spacing_mm(self, cam) -> tuple[float, float]:
+        """World spacing ``d`` of the coarse line family and the half-family's width factor.
+
+        ``continuous``: ``d`` keeps ``spacing`` output pixels at the scene centre, and
+        there is no half-family (factor -1).  ``octaves``: ``d`` is the power of two
+        (mm) at or above that, and the half-family's lines have ``u - 1`` of the full
+        width, ``u = d / d_continuous`` in [1, 2): on screen the coarse lines are ``u``
+        times the spacing apart and the tone ``(1 + (u - 1)) / u`` of the target, exact.
+        """
+        d = self.params.spacing * cam.pixel_scale / cam.px_per_mm
+        if self.params.zoom_adapt == "continuous":
+            return d, -1.0
+        coarse = 2.0 ** math.ceil(math.log2(d))
+        return coarse, coarse / d - 1.0

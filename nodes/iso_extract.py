@@ -1,21 +1,42 @@
 """`IsoExtract`: the iso-surface of a volume at a threshold (paper §3.2.1)."""
 from __future__ import annotations
 
+import math
+from typing import Literal
+
+import numpy as np
 from pydantic import Field
 
 from inkgraph.meshes import marching_cubes_world, mesh_to_gpu
 from inkgraph.node import Input, Node, NodeParams, Output
+from inkgraph.ports import MeshData
 
-__all__ = ["IsoExtract"]
+from .mc_tables import triangle_table
+
+__all__ = ["IsoExtract", "prefers_gpu"]
+
+_SOFTWARE = ("llvmpipe", "softpipe", "swiftshader", "software")
+
+
+def prefers_gpu(renderer: str) -> bool:
+    """Whether the compute-shader path should be the default on this renderer.
+
+    On a software rasteriser (Mesa's llvmpipe) scikit-image's C marching cubes is faster
+    than a compute shader emulated on the same CPU cores (benchmarks/iso_extract_bench.py);
+    on a hardware GPU the compute shader wins.
+    """
+    r = renderer.lower()
+    return not any(s in r for s in _SOFTWARE)
 
 
 class IsoExtract(Node):
     """Extract the iso-surface of a volume as a GPU triangle soup.
 
-    The result is cached until the threshold (or the volume) changes, as the paper
-    caches its geometry-shader output with transform feedback.  This is the
-    scikit-image marching-cubes path; a threshold outside the data gives an empty
-    mesh and a warning.
+    Two paths that agree: marching cubes in a compute shader, or scikit-image's
+    marching cubes on the CPU (the reference and fallback).  ``backend='auto'`` picks
+    the faster where it runs.  The result is cached until the threshold (or the
+    volume) changes, as the paper caches its transform-feedback output.  A threshold
+    outside the data gives an empty mesh and a warning.
     """
 
     category = "Geometry"
@@ -25,7 +46,8 @@ class IsoExtract(Node):
     class Params(NodeParams):
         threshold: float = Field(60.0, description="Iso-value: the surface separates values above from below.")
         smooth: float = Field(1.0, ge=0, le=10, description="Gaussian smoothing of the volume before extraction, in voxels (0 = none); removes voxel terraces.")
-        step: int = Field(1, ge=1, le=8, description="Voxel step of marching cubes (2 = coarser, 8x fewer triangles).")
+        step: int = Field(1, ge=1, le=8, description="Voxel step (2 = coarser, about 4x fewer triangles).")
+        backend: Literal["auto", "gpu", "cpu"] = Field("auto", description="Compute shader, scikit-image, or whichever is faster here.")
         object_id: int = Field(1, ge=1, le=255, description="Object id written into the G-buffer.")
 
     def run(self, ctx, volume):
@@ -35,7 +57,55 @@ class IsoExtract(Node):
             from scipy.ndimage import gaussian_filter
 
             array = gaussian_filter(array, p.smooth, mode="nearest")
-        verts, faces, normals = marching_cubes_world(array, volume.affine, p.threshold, p.step)
-        if len(faces) == 0:
-            ctx.warn(f"threshold {p.threshold} lies outside the volume's values; the surface is empty")
+        affine = volume.affine
+        if p.step > 1:
+            array = np.ascontiguousarray(array[:: p.step, :: p.step, :: p.step])
+            affine = affine @ np.diag([p.step, p.step, p.step, 1.0])
+        lo, hi = float(array.min()), float(array.max())
+        if not (lo < p.threshold < hi):
+            ctx.warn(f"threshold {p.threshold} lies outside the volume's values ({lo:g} to {hi:g}); the surface is empty")
+            return {"mesh": mesh_to_gpu(ctx, np.zeros((0, 3)), np.zeros((0, 3), np.int64), np.zeros((0, 3)), p.object_id, self.id)}
+        use_gpu = p.backend == "gpu" or (p.backend == "auto" and prefers_gpu(ctx.gpu.renderer))
+        if use_gpu:
+            return {"mesh": self._gpu(ctx, array, affine)}
+        verts, faces, normals = marching_cubes_world(array, affine, p.threshold)
         return {"mesh": mesh_to_gpu(ctx, verts, faces, normals, p.object_id, self.id)}
+
+    def _gpu(self, ctx, array: np.ndarray, affine: np.ndarray) -> MeshData:
+        p = self.params
+        gl = ctx.ctx
+        tex = gl.texture3d(array.shape, 1, np.asfortranarray(array, dtype="f4").tobytes(order="F"), dtype="f4")
+        prog = ctx.program("marching_cubes")
+        table = gl.buffer(triangle_table().tobytes())
+        counter = gl.buffer(np.zeros(1, "u4").tobytes())
+        try:
+            cells = np.array(array.shape) - 1
+            tex.use(0)
+            prog["t_volume"].value = 0
+            prog["u_cells"].value = tuple(int(c) for c in cells)
+            prog["u_iso"].value = p.threshold
+            prog["u_affine"].write(np.ascontiguousarray(affine.T, "f4").tobytes())
+            prog["u_normal_matrix"].write(np.ascontiguousarray(np.linalg.inv(affine[:3, :3]), "f4").tobytes())
+            table.bind_to_storage_buffer(0)
+            counter.bind_to_storage_buffer(1)
+            groups = tuple(int(math.ceil(c / 4)) for c in cells)
+            prog["u_pass"].value = 0
+            prog.run(*groups)
+            # the triangle count sizes the output buffer and the draw call: 4 bytes back
+            n = int(np.frombuffer(counter.read(), "u4")[0])
+            out = ctx.buffer(reserve=max(n * 3 * 24, 24))
+            counter.write(np.zeros(1, "u4").tobytes())
+            out.bind_to_storage_buffer(2)
+            prog["u_pass"].value = 1
+            prog.run(*groups)
+            gl.memory_barrier()
+        finally:
+            tex.release()
+            table.release()
+            counter.release()
+        # bounds from the voxels above the threshold (CPU-born data), one voxel of slack
+        idx = np.argwhere(array > p.threshold)
+        corners = np.stack([idx.min(0) - 1, idx.max(0) + 1]).astype(float)
+        box = np.array([[i, j, k] for i in corners[:, 0] for j in corners[:, 1] for k in corners[:, 2]])
+        world = box @ affine[:3, :3].T + affine[:3, 3]
+        return MeshData(out, n * 3, np.stack([world.min(0), world.max(0)]), p.object_id, self.id)

@@ -82,11 +82,9 @@ class SSAO(Node):
             blur = ctx.program("ssao_denoise")
             with ctx.target([ao]):
                 raw.use(0)
-                gbuffer.position.use(1)
-                gbuffer.normal.use(2)
+                gbuffer.normal.use(1)
                 blur["t_ao"].value = 0
-                blur["t_position"].value = 1
-                blur["t_normal"].value = 2
+                blur["t_normal"].value = 1
                 blur["u_size"].value = (float(out_size[0]), float(out_size[1]))
                 blur["u_gsize"].value = (float(w), float(h))
                 blur["u_depth_tolerance"].value = p.radius

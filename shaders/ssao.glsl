@@ -42,9 +42,8 @@ void main() {
         vec4 clip = u_proj * vec4(q, 1.0);
         vec2 uv = clip.xy / clip.w * 0.5 + 0.5;
         if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
-        vec4 s = texelFetch(t_normal, ivec2(uv * u_size), 0);
-        if (texelFetch(t_position, ivec2(uv * u_size), 0).w < 0.5) continue;  // background occludes nothing
-        float scene_depth = s.w;
+        float scene_depth = texelFetch(t_normal, ivec2(uv * u_size), 0).w;
+        if (scene_depth <= 0.0) continue;  // background (cleared to depth 0) occludes nothing
         float sample_depth = -q.z;
         float range = smoothstep(0.0, 1.0, u_radius / max(abs(-p.z - scene_depth), 1e-4));
         occlusion += (scene_depth <= sample_depth - u_bias ? 1.0 : 0.0) * range;

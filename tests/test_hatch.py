@@ -10,11 +10,11 @@ from inkgraph.nodes import GBuffer, HatchLayer
 SIZE = (128, 128)
 
 
-def _hatch(spacing, width, direction=(0.0, 0.0, 1.0), pixel_scale=1.0):
+def _hatch(spacing, width, direction=(0.0, 0.0, 1.0), pixel_scale=1.0, zoom=2.0, adapt="continuous", **params):
     mesh = testing.quad(normal=(-1, 0, 0), half=50)
-    cam = testing.camera([mesh.bounds], SIZE, {"projection": "orthographic", "zoom": 2.0}, pixel_scale)
+    cam = testing.camera([mesh.bounds], SIZE, {"projection": "orthographic", "zoom": zoom}, pixel_scale)
     gb = testing.run_node(GBuffer(), camera=cam, meshes=[mesh])["gbuffer"]
-    node = HatchLayer({"spacing": spacing, "width": width, "directions": [direction], "ao_guided": False})
+    node = HatchLayer({"spacing": spacing, "width": width, "directions": [direction], "ao_guided": False, "zoom_adapt": adapt, **params})
     ink = testing.read(testing.run_node(node, camera=cam, gbuffer=gb)["ink"])[..., 0] > 127
     return ink, cam
 
@@ -92,7 +92,7 @@ def test_ao_gates_the_layers(gl):
     levels = [1.0, 0.72, 0.5, 0.72]          # vertical bands of occlusion
     for i, v in enumerate(levels):
         ao[:, i * 32 : (i + 1) * 32] = int(v * 255)
-    node = HatchLayer({"spacing": 8, "width": 1.5, "directions": [(0, 0, 1), (0, 1, 0)], "lit": 0.8, "step": 0.15, "dark": 0.0})
+    node = HatchLayer({"spacing": 8, "width": 1.5, "directions": [(0, 0, 1), (0, 1, 0)], "lit": 0.8, "step": 0.15, "dark": 0.0, "zoom_adapt": "continuous"})
     ink = testing.read(testing.run_node(node, camera=cam, gbuffer=gb, ao=testing.texture(ao))["ink"])[..., 0] > 0
     band = [ink[4:-4, i * 32 + 4 : (i + 1) * 32 - 4] for i in range(4)]
     cov = [b.mean() for b in band]
@@ -111,8 +111,50 @@ def test_dark_regions_widen_until_black(gl):
     covs = []
     for v in (0.6, 0.2, 0.1, 0.0):
         ao = np.full(SIZE[::-1] + (1,), int(v * 255), np.uint8)
-        node = HatchLayer({"spacing": 8, "width": 1.5, "directions": [(0, 0, 1)], "dark": 0.3, "dark_gain": 6.0})
+        node = HatchLayer({"spacing": 8, "width": 1.5, "directions": [(0, 0, 1)], "dark": 0.3, "dark_gain": 6.0, "zoom_adapt": "continuous"})
         ink = testing.read(testing.run_node(node, camera=cam, gbuffer=gb, ao=testing.texture(ao))["ink"])[..., 0] > 0
         covs.append(ink[4:-4, 4:-4].mean())
     assert covs == sorted(covs)
     assert covs[-1] > 0.95
+
+
+@pytest.mark.parametrize("zoom", [1.3, 2.0, 2.9, 3.7])
+def test_octave_spacing_keeps_the_tone(gl, zoom):
+    """With octave adaptation the coverage is width / spacing whatever the zoom."""
+    tilt = np.radians(17)  # off the pixel rows, so row quantisation does not bias the count
+    ink, _ = _hatch(10.0, 2.0, (0.0, -np.sin(tilt), np.cos(tilt)), zoom=zoom, adapt="octaves")
+    assert ink[4:-4, 4:-4].mean() == pytest.approx(0.2, rel=0.1)
+
+
+def test_octave_lines_stay_put_when_zooming_in(gl):
+    """Zooming in adds lines between the old ones; the old ones keep their place."""
+    a, cam_a = _hatch(8.0, 1.5, zoom=2.0, adapt="octaves")
+    b, cam_b = _hatch(8.0, 1.5, zoom=2.4, adapt="octaves")
+    # map each inked row of a (image up = +z) to world z, then to b's rows
+    rows_a = np.flatnonzero(a[:, 64])
+    z = (63.5 - rows_a) / cam_a.px_per_mm
+    rows_b = np.round(63.5 - z * cam_b.px_per_mm).astype(int)
+    inside = (rows_b > 2) & (rows_b < 125)
+    near = [b[max(r - 1, 0) : r + 2, 64].any() for r in rows_b[inside]]
+    assert np.mean(near) > 0.95
+    # and there are more lines per millimetre of surface
+    per_mm_a = len(_runs(a[:, 64])[0]) / (128 / cam_a.px_per_mm)
+    per_mm_b = len(_runs(b[:, 64])[0]) / (128 / cam_b.px_per_mm)
+    assert per_mm_b > per_mm_a
+
+
+@pytest.mark.parametrize("surface", ["folded", "cylinders", "spheres"])
+def test_rounded_cutting_surfaces_keep_the_width(gl, surface):
+    ink, _ = _hatch(10.0, 2.0, surface=surface, direction=(0.0, 0.6, 0.8))
+    cov = ink[4:-4, 4:-4].mean()
+    assert cov == pytest.approx(0.2, rel=0.2)
+    assert not (ink[:, 20] == ink[:, 100]).all()  # curved, not straight rows
+
+
+def test_wobble_is_stable_and_moves_lines(gl):
+    a, _ = _hatch(10.0, 2.0)
+    b, _ = _hatch(10.0, 2.0, wobble=0.3)
+    c, _ = _hatch(10.0, 2.0, wobble=0.3)
+    assert np.array_equal(b, c)
+    assert (a != b).mean() > 0.05
+    assert b[4:-4, 4:-4].mean() == pytest.approx(0.2, rel=0.15)

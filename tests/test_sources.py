@@ -102,7 +102,7 @@ def test_iso_surface_of_a_ball_is_a_sphere(gl, tmp_path):
 def test_threshold_above_the_data_gives_an_empty_mesh_and_a_warning(gl, tmp_path):
     nib.save(sphere_volume(), tmp_path / "ball.nii.gz")
     vol = testing.run_node(VolumeSource({"path": str(tmp_path / "ball.nii.gz")}))["volume"]
-    with pytest.warns(UserWarning, match="outside the volume's values; the surface is empty"):
+    with pytest.warns(UserWarning, match=r"outside the volume.s values \(0 to 100\); the surface is empty"):
         mesh = testing.run_node(IsoExtract({"threshold": 500}), volume=vol)["mesh"]
     assert mesh.empty
 
