@@ -34,9 +34,7 @@ class Composite(Node):
         with ctx.target([img], clear=(*self.params.paper, 1.0)):
             ctx.ctx.enable(moderngl.BLEND)
             ctx.ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA, moderngl.ZERO, moderngl.ONE
-            prog["u_size"].value = (float(size[0]), float(size[1]))
-            prog["u_ink"].value = tuple(self.params.ink)
-            prog["t_ink"].value = 0
+            ctx.gpu.set_uniforms(prog, u_size=(float(size[0]), float(size[1])), u_ink=tuple(self.params.ink), t_ink=0)
             for layer in layers:
                 layer.texture.filter = (ctx.ctx.LINEAR, ctx.ctx.LINEAR)
                 layer.texture.use(0)

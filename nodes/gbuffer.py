@@ -37,23 +37,21 @@ class GBuffer(Node):
         with ctx.target([pos, nrm], depth, clear=(0.0, 0.0, 0.0, 0.0)):
             ctx.ctx.enable(moderngl.DEPTH_TEST)
             ctx.ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
-            prog["u_view"].write(cam.gl(cam.view))
-            prog["u_proj"].write(cam.gl(cam.proj))
-            _set(prog, "u_eye", tuple(float(x) for x in cam.eye))
             fwd = cam.center - cam.eye
-            _set(prog, "u_view_dir", tuple(float(x) for x in fwd / np.linalg.norm(fwd)))
-            _set(prog, "u_orthographic", cam.orthographic)
+            ctx.gpu.set_uniforms(
+                prog,
+                u_view=cam.gl(cam.view),
+                u_proj=cam.gl(cam.proj),
+                u_eye=tuple(float(x) for x in cam.eye),
+                u_view_dir=tuple(float(x) for x in fwd / np.linalg.norm(fwd)),
+                u_orthographic=cam.orthographic,
+            )
             for mesh in meshes:
                 if mesh.empty:
                     continue
-                _set(prog, "u_object_id", float(mesh.object_id))
+                ctx.gpu.set_uniforms(prog, u_object_id=float(mesh.object_id))
                 vao = ctx.ctx.vertex_array(prog, [(mesh.buffer, "3f 3f", "a_position", "a_normal")])
                 vao.render(moderngl.TRIANGLES, vertices=mesh.n_vertices)
                 vao.release()
             ctx.ctx.disable(moderngl.DEPTH_TEST)
         return {"gbuffer": GBufferData(pos, nrm, depth, cam)}
-
-
-def _set(prog, name, value):
-    if name in prog:
-        prog[name].value = value

@@ -71,7 +71,19 @@ class HatchLayer(Node):
         cam = gbuffer.camera
         size = cam.size
         ink = ctx.texture(size, 1, "f1")
-        prog = ctx.program("hatch")
+        guided = p.ao_guided and ao is not None
+        octaves = p.zoom_adapt == "octaves"
+        prog = ctx.program(
+            "hatch",
+            {
+                "LAYERS": len(p.directions),
+                "SURFACE": ["planes", "folded", "cylinders", "spheres"].index(p.surface),
+                "OCTAVES": octaves,
+                "WOBBLE": p.wobble > 0,
+                "AO_GUIDED": guided,
+                "ALL_OBJECTS": not p.objects,
+            },
+        )
         normals = np.zeros((4, 3), "f4")
         for i, d in enumerate(p.directions):
             normals[i] = np.asarray(d) / np.linalg.norm(d)
@@ -81,41 +93,40 @@ class HatchLayer(Node):
         with ctx.target([ink]):
             gbuffer.position.filter = (ctx.ctx.LINEAR, ctx.ctx.LINEAR)
             gbuffer.position.use(0)
-            prog["t_position"].value = 0
-            guided = p.ao_guided and ao is not None
-            if ao is not None:
+            if guided:
                 ao.texture.use(1)
-                prog["t_ao"].value = 1
-            prog["u_size"].value = (float(size[0]), float(size[1]))
             spacing, blend = self.spacing_mm(cam)
-            prog["u_spacing"].value = spacing
-            prog["u_blend"].value = blend
-            prog["u_surface"].value = ["planes", "folded", "cylinders", "spheres"].index(p.surface)
-            prog["u_center"].value = tuple(float(x) for x in cam.center)
-            prog["u_wobble"].value = p.wobble
-            prog["u_wobble_scale"].value = p.wobble_scale
-            prog["u_offset"].value = p.offset
-            prog["u_radius"].value = p.width * cam.pixel_scale
-            prog["u_normals"].write(normals.tobytes())
-            prog["u_layers"].value = len(p.directions)
-            prog["u_ao_guided"].value = guided
-            prog["u_lit"].value = p.lit
-            prog["u_step"].value = p.step
-            prog["u_dark"].value = p.dark
-            prog["u_dark_gain"].value = p.dark_gain
-            prog["u_objects"].write(mask.tobytes())
+            ctx.gpu.set_uniforms(
+                prog,
+                t_position=0,
+                t_ao=1,
+                u_size=(float(size[0]), float(size[1])),
+                u_spacing=spacing,
+                u_blend=blend,
+                u_center=tuple(float(x) for x in cam.center),
+                u_wobble=p.wobble,
+                u_wobble_scale=p.wobble_scale,
+                u_offset=p.offset,
+                u_radius=p.width * cam.pixel_scale,
+                u_normals=normals.tobytes(),
+                u_lit=p.lit,
+                u_step=p.step,
+                u_dark=p.dark,
+                u_dark_gain=p.dark_gain,
+                u_objects=mask.tobytes(),
+            )
             ctx.gpu.draw_fullscreen(prog)
             gbuffer.position.filter = (ctx.ctx.NEAREST, ctx.ctx.NEAREST)
         return {"ink": TextureData(ink, cam, display="ink")}
 
     def spacing_mm(self, cam) -> tuple[float, float]:
-        """World spacing ``d`` of the coarse line family and the half-family's width factor.
+        """World spacing ``d`` of the coarse line family and the half-family's drawn fraction.
 
         ``continuous``: ``d`` keeps ``spacing`` output pixels at the scene centre, and
-        there is no half-family (factor -1).  ``octaves``: ``d`` is the power of two
-        (mm) at or above that, and the half-family's lines have ``u - 1`` of the full
-        width, ``u = d / d_continuous`` in [1, 2): on screen the coarse lines are ``u``
-        times the spacing apart and the tone ``(1 + (u - 1)) / u`` of the target, exact.
+        there is no half-family (-1).  ``octaves``: ``d`` is the power of two (mm) at or
+        above that, and ``u - 1`` of the half-family's length is drawn,
+        ``u = d / d_continuous`` in [1, 2): on screen the coarse lines are ``u`` times the
+        spacing apart, so the expected tone is ``(1 + (u - 1)) / u`` of the target: exact.
         """
         d = self.params.spacing * cam.pixel_scale / cam.px_per_mm
         if self.params.zoom_adapt == "continuous":

@@ -64,30 +64,36 @@ class SSAO(Node):
         with ctx.target([raw]):
             gbuffer.position.use(0)
             gbuffer.normal.use(1)
-            prog["t_position"].value = 0
-            prog["t_normal"].value = 1
-            prog["u_view"].write(cam.gl(cam.view))
-            prog["u_proj"].write(cam.gl(cam.proj))
-            prog["u_size"].value = (float(w), float(h))
-            prog["u_out_size"].value = (float(out_size[0]), float(out_size[1]))
-            prog["u_radius"].value = p.radius
-            prog["u_bias"].value = p.bias
-            prog["u_intensity"].value = p.intensity
-            prog["u_samples"].value = p.samples
-            prog["u_kernel"].write(kernel.tobytes())
-            prog["u_rim"].value = p.rim
-            prog["u_rim_power"].value = p.rim_power
+            ctx.gpu.set_uniforms(
+                prog,
+                t_position=0,
+                t_normal=1,
+                u_view=cam.gl(cam.view),
+                u_proj=cam.gl(cam.proj),
+                u_size=(float(w), float(h)),
+                u_out_size=(float(out_size[0]), float(out_size[1])),
+                u_radius=p.radius,
+                u_bias=p.bias,
+                u_intensity=p.intensity,
+                u_samples=p.samples,
+                u_kernel=kernel.tobytes(),
+                u_rim=p.rim,
+                u_rim_power=p.rim_power,
+            )
             ctx.gpu.draw_fullscreen(prog)
         if p.denoise:
             blur = ctx.program("ssao_denoise")
             with ctx.target([ao]):
                 raw.use(0)
                 gbuffer.normal.use(1)
-                blur["t_ao"].value = 0
-                blur["t_normal"].value = 1
-                blur["u_size"].value = (float(out_size[0]), float(out_size[1]))
-                blur["u_gsize"].value = (float(w), float(h))
-                blur["u_depth_tolerance"].value = p.radius
+                ctx.gpu.set_uniforms(
+                    blur,
+                    t_ao=0,
+                    t_normal=1,
+                    u_size=(float(out_size[0]), float(out_size[1])),
+                    u_gsize=(float(w), float(h)),
+                    u_depth_tolerance=p.radius,
+                )
                 ctx.gpu.draw_fullscreen(blur)
             ctx.gpu.pool.release(raw)
         ao.filter = (ctx.ctx.LINEAR, ctx.ctx.LINEAR)

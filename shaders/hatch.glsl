@@ -4,9 +4,11 @@
 // the line-width radius lies below d_c.  All layers (cross-hatching) in one pass.
 //
 // Zoom: the paper adjusts d continuously.  Here d steps through powers of two (mm) and
-// the half-spacing family is blended in by growing its width from 0 as one zooms in,
-// the "ideal" the paper describes: lines stay where they are on the surface and new
-// ones are added between them, while the tone on screen stays constant.
+// the half-spacing family is blended in as one zooms in, the "ideal" the paper
+// describes: lines stay where they are on the surface and new ones are added between
+// them, at the same width, while the tone on screen stays constant.  A new line is
+// drawn in the fraction u_blend of world-space cells (8 d wide) along it, so it grows
+// in piece by piece, coherently from frame to frame.
 #include "lib/fullscreen.glsl"
 
 #if defined FRAGMENT_SHADER
@@ -15,16 +17,34 @@ uniform sampler2D t_position;   // xyz world, w object id (linear filtering on)
 uniform sampler2D t_ao;         // 1 = lit
 uniform vec2 u_size;
 uniform float u_spacing;        // d, mm (the coarse family)
-uniform float u_blend;          // width factor of the half-spacing family, 0..1 (-1: none)
+uniform float u_blend;          // drawn fraction of the half-spacing family, 0..1 (-1: none)
 uniform float u_offset;         // phase of the planes, mm
 uniform float u_radius;         // neighbourhood radius (line width), framebuffer px
 uniform vec3 u_normals[4];
-uniform int u_layers;
-uniform int u_surface;          // 0 planes, 1 folded |P - C|.N (paper), 2 cylinders, 3 spheres
+// Specialised at compile time (so llvmpipe runs straight-line code):
+//   LAYERS 1..4, SURFACE 0 planes / 1 folded |P - C|.N (paper) / 2 cylinders / 3 spheres,
+//   OCTAVES, WOBBLE, AO_GUIDED, ALL_OBJECTS: 0 or 1.
+#ifndef LAYERS
+#define LAYERS 1
+#endif
+#ifndef SURFACE
+#define SURFACE 0
+#endif
+#ifndef OCTAVES
+#define OCTAVES 1
+#endif
+#ifndef WOBBLE
+#define WOBBLE 0
+#endif
+#ifndef AO_GUIDED
+#define AO_GUIDED 1
+#endif
+#ifndef ALL_OBJECTS
+#define ALL_OBJECTS 1
+#endif
 uniform vec3 u_center;
 uniform float u_wobble;         // fraction of the spacing
 uniform float u_wobble_scale;   // mm
-uniform bool u_ao_guided;
 uniform float u_lit;
 uniform float u_step;
 uniform float u_dark;
@@ -44,37 +64,77 @@ bool selected(int id) {
 }
 
 float distance_to_origin(vec3 p, vec3 n) {
+#if SURFACE == 1
+    float d = dot(abs(p - u_center), n);
+#elif SURFACE == 2
     vec3 q = p - u_center;
-    float d;
-    if (u_surface == 1) d = dot(abs(q), n);
-    else if (u_surface == 2) d = length(q - dot(q, n) * n);
-    else if (u_surface == 3) d = length(q);
-    else d = dot(p, n);
-    if (u_wobble > 0.0) d += u_wobble * u_spacing * ink_noise(p / u_wobble_scale);
+    float d = length(q - dot(q, n) * n);
+#elif SURFACE == 3
+    float d = length(p - u_center);
+#else
+    float d = dot(p, n);
+#endif
+#if WOBBLE
+    d += u_wobble * u_spacing * ink_noise(p / u_wobble_scale);
+#endif
     return d + u_offset;
 }
 
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
     vec4 c = texelFetch(t_position, px, 0);
+    // Where the pixel and its four neighbours lie on one surface, d_p is locally linear
+    // and the neighbour test is evaluated exactly from its gradient g (central
+    // differences): a neighbour at offset o has d_p + g.o, so one lies below d_c iff
+    // (d_p - d_c) < r * max_j(-g.dir_j).  At object and silhouette edges the 8
+    // neighbours at radius r are fetched, as in the paper.
+    ivec2 hi = ivec2(u_size) - 1;
+    vec4 xp = texelFetch(t_position, min(px + ivec2(1, 0), hi), 0), xm = texelFetch(t_position, max(px - ivec2(1, 0), 0), 0);
+    vec4 yp = texelFetch(t_position, min(px + ivec2(0, 1), hi), 0), ym = texelFetch(t_position, max(px - ivec2(0, 1), 0), 0);
+    bool edge = xp.w != c.w || xm.w != c.w || yp.w != c.w || ym.w != c.w
+             || any(equal(px, ivec2(0))) || any(equal(px, hi));
     int id = int(c.w + 0.5);
     f_ink = 0.0;
+#if ALL_OBJECTS
+    if (id == 0) return;
+#else
     if (id == 0 || !selected(id)) return;
-    float ao = u_ao_guided ? texture(t_ao, gl_FragCoord.xy / u_size).r : 0.0;
+#endif
     float widen = 1.0;
-    if (u_ao_guided && u_dark > 0.0) {
+#if AO_GUIDED
+    float ao = texture(t_ao, gl_FragCoord.xy / u_size).r;
+    if (ao >= u_lit) return;
+    if (u_dark > 0.0) {
         float t = clamp((u_dark - ao) / u_dark, 0.0, 1.0);
         widen = 1.0 + u_dark_gain * t * t;     // very dark regions: lines grow until they merge
     }
-    // with blending, planes lie every d/2: even ones are the coarse family, odd ones new
-    float unit = u_blend >= 0.0 ? 0.5 * u_spacing : u_spacing;
-    for (int k = 0; k < u_layers; ++k) {
-        if (u_ao_guided && ao >= u_lit - float(k) * u_step) continue;
+#endif
+#if OCTAVES
+    float unit = 0.5 * u_spacing;   // planes every d/2: even ones the coarse family, odd ones new
+#else
+    float unit = u_spacing;
+#endif
+    for (int k = 0; k < LAYERS; ++k) {
+#if AO_GUIDED
+        if (ao >= u_lit - float(k) * u_step) break;   // thresholds fall with k
+#endif
         vec3 n = u_normals[k];
-        float band = floor(distance_to_origin(c.xyz, n) / unit);
-        bool coarse = u_blend < 0.0 || mod(band, 2.0) == 0.0;
-        float r = u_radius / REACH * widen * (coarse ? 1.0 : u_blend);
-        if (r <= 0.0) continue;
+        float dist = distance_to_origin(c.xyz, n);
+        float band = floor(dist / unit);
+#if OCTAVES
+        bool coarse = mod(band, 2.0) == 0.0;
+        if (!coarse && ink_hash(floor(c.xyz / (8.0 * u_spacing)) + vec3(float(k) * 7.0, band, 0.0)) >= u_blend) continue;
+#endif
+        float r = u_radius / REACH * widen;
+        if (!edge) {
+            vec2 g = 0.5 * vec2(distance_to_origin(xp.xyz, n) - distance_to_origin(xm.xyz, n),
+                                distance_to_origin(yp.xyz, n) - distance_to_origin(ym.xyz, n));
+            // max over the 8 directions of -g.dir, in closed form
+            vec2 a = abs(g);
+            float reach = max(max(a.x, a.y), (a.x + a.y) * 0.70710678);
+            if (dist - band * unit < r * reach) { f_ink = 1.0; return; }
+            continue;
+        }
         for (int j = 0; j < 8; ++j) {
             vec4 q = texture(t_position, (gl_FragCoord.xy + DIRS[j] * r) / u_size);
             if (abs(q.w - c.w) > 0.01) continue;   // another object or the background

@@ -53,8 +53,10 @@ def test_missing_shader(gl):
         gl.program("nothing")
 
 
-def test_programs_compile_once(gl):
+def test_programs_compile_once_per_set_of_defines(gl):
     assert gl.program("hatch") is gl.program("hatch")
+    assert gl.program("hatch", {"LAYERS": 2}) is gl.program("hatch", {"LAYERS": 2})
+    assert gl.program("hatch", {"LAYERS": 2}) is not gl.program("hatch", {"LAYERS": 3})
 
 
 def test_pool_reuses_textures(gl):

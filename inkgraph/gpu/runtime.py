@@ -124,6 +124,20 @@ class GPURuntime:
         self._programs[key] = prog
         return prog
 
+    @staticmethod
+    def set_uniforms(program: moderngl.Program, **values) -> None:
+        """Set uniforms by name; bytes are written raw (arrays, matrices).
+
+        Names the compiler optimised away (unused in a specialised variant) are skipped.
+        """
+        for name, value in values.items():
+            if name not in program:
+                continue
+            if isinstance(value, (bytes, bytearray)):
+                program[name].write(value)
+            else:
+                program[name].value = value
+
     def fullscreen(self, program: moderngl.Program) -> moderngl.VertexArray:
         """A VAO that draws one screen-covering triangle from ``gl_VertexID`` alone."""
         vao = self._empty_vao.get(program.glo)
