@@ -148,6 +148,15 @@ class RunContext:
         self._owned.append(("tex", tex))
         return tex
 
+    @contextmanager
+    def scratch(self, size=None, components: int = 4, dtype: str = "f1", depth: bool = False):
+        """A pooled texture for use within this run only; back to the pool on exit."""
+        tex = self.gpu.pool.acquire(size or self.size, components, dtype, depth)
+        try:
+            yield tex
+        finally:
+            self.gpu.pool.release(tex)
+
     def buffer(self, data=None, reserve: int = 0):
         buf = self.ctx.buffer(data) if data is not None else self.ctx.buffer(reserve=max(reserve, 4))
         self._owned.append(("obj", buf))

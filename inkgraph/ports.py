@@ -158,7 +158,11 @@ class StreamlinesData:
     lengths : (S,) int64 ndarray
         Number of points of each streamline.
     buffer : moderngl.Buffer or None
-        ``points`` uploaded once, for vertex pulling.
+        ``points`` uploaded once (float32 xyz, tightly packed), for vertex pulling.
+    segments : moderngl.Buffer or None
+        uint32 index of the first point of every segment (a point and the next one of
+        the same streamline), uploaded once.
+    n_segments : int
     """
 
     points: np.ndarray
@@ -166,6 +170,17 @@ class StreamlinesData:
     lengths: np.ndarray
     buffer: Any = None
     source: str = ""
+    segments: Any = None
+    n_segments: int = 0
+
+    def segment_starts(self) -> np.ndarray:
+        """``(n_segments,)`` uint32: index of each segment's first point."""
+        if len(self.points) == 0:
+            return np.zeros(0, np.uint32)
+        last = np.zeros(len(self.points), bool)
+        ends = self.offsets + self.lengths - 1
+        last[ends[self.lengths > 0]] = True
+        return np.flatnonzero(~last).astype(np.uint32)
 
     @property
     def n_streamlines(self) -> int:

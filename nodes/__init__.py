@@ -1,6 +1,8 @@
 """inkgraph's built-in nodes, one technique per module (installed as ``inkgraph.nodes``)."""
 from .composite import Composite
+from .fiber_render import FiberRender
 from .gbuffer import GBuffer
+from .halo import Halo
 from .hatch import HatchLayer
 from .iso_extract import IsoExtract
 from .ssao import SSAO
@@ -16,5 +18,7 @@ __all__ = [
     "GBuffer",
     "SSAO",
     "HatchLayer",
+    "FiberRender",
+    "Halo",
     "Composite",
 ]

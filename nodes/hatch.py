@@ -31,6 +31,7 @@ class HatchLayer(Node):
     inputs = {
         "gbuffer": Input("GBuffer"),
         "ao": Input("Texture", required=False, description="Ambient occlusion (1 = lit); without it every layer hatches."),
+        "halo": Input("Mask", required=False, description="Halo's fiber fraction: thins (and lightens) lines near fibers."),
     }
     outputs = {"ink": Output("Mask", "Ink coverage, R8: 1 = ink.")}
 
@@ -49,6 +50,8 @@ class HatchLayer(Node):
         wobble: float = Field(0.0, ge=0, le=1, description="Hand-drawn look: stable noise displacing lines, as a fraction of the spacing (paper §4.3 future work).")
         wobble_scale: float = Field(12.0, gt=0, le=500, description="Size of the wobble's noise features, mm.")
         objects: list[int] = Field(default_factory=list, description="Object ids to hatch; empty = all.")
+        halo_thin: float = Field(0.9, ge=0, le=1, description="With a halo input: fraction of the line width lost where the halo is full.")
+        halo_fade: float = Field(0.0, ge=0, le=1, description="With a halo input: how much lighter lines get where the halo is full.")
 
         @field_validator("directions")
         @classmethod
@@ -66,7 +69,7 @@ class HatchLayer(Node):
                     raise ValueError(f"object id {i} is outside 1..255")
             return v
 
-    def run(self, ctx, gbuffer, ao=None):
+    def run(self, ctx, gbuffer, ao=None, halo=None):
         p = self.params
         cam = gbuffer.camera
         size = cam.size
@@ -82,6 +85,7 @@ class HatchLayer(Node):
                 "WOBBLE": p.wobble > 0,
                 "AO_GUIDED": guided,
                 "ALL_OBJECTS": not p.objects,
+                "HALO": halo is not None,
             },
         )
         normals = np.zeros((4, 3), "f4")
@@ -95,11 +99,16 @@ class HatchLayer(Node):
             gbuffer.position.use(0)
             if guided:
                 ao.texture.use(1)
+            if halo is not None:
+                halo.texture.use(2)
             spacing, blend = self.spacing_mm(cam)
             ctx.gpu.set_uniforms(
                 prog,
                 t_position=0,
                 t_ao=1,
+                t_halo=2,
+                u_halo_thin=p.halo_thin,
+                u_halo_fade=p.halo_fade,
                 u_size=(float(size[0]), float(size[1])),
                 u_spacing=spacing,
                 u_blend=blend,

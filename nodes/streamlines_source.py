@@ -38,4 +38,6 @@ class StreamlinesSource(Node):
         s = read_streamlines(ctx.resolve_path(self.params.path))
         pts = s.points if len(s.points) else np.zeros((1, 3), np.float32)
         buf = ctx.buffer(np.ascontiguousarray(pts, np.float32).tobytes())
-        return {"streamlines": StreamlinesData(s.points, s.offsets, s.lengths, buf, s.source)}
+        starts = s.segment_starts()
+        seg = ctx.buffer(starts.tobytes() if len(starts) else np.zeros(1, np.uint32).tobytes())
+        return {"streamlines": StreamlinesData(s.points, s.offsets, s.lengths, buf, s.source, seg, len(starts))}

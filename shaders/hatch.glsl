@@ -15,6 +15,9 @@
 #include "lib/noise.glsl"
 uniform sampler2D t_position;   // xyz world, w object id (linear filtering on)
 uniform sampler2D t_ao;         // 1 = lit
+uniform sampler2D t_halo;       // fraction of fiber pixels around (paper §3.4)
+uniform float u_halo_thin;      // width lost at a full halo
+uniform float u_halo_fade;      // lightness gained at a full halo
 uniform vec2 u_size;
 uniform float u_spacing;        // d, mm (the coarse family)
 uniform float u_blend;          // drawn fraction of the half-spacing family, 0..1 (-1: none)
@@ -38,6 +41,9 @@ uniform vec3 u_normals[4];
 #endif
 #ifndef AO_GUIDED
 #define AO_GUIDED 1
+#endif
+#ifndef HALO
+#define HALO 0
 #endif
 #ifndef ALL_OBJECTS
 #define ALL_OBJECTS 1
@@ -109,6 +115,14 @@ void main() {
         widen = 1.0 + u_dark_gain * t * t;     // very dark regions: lines grow until they merge
     }
 #endif
+    float ink = 1.0;
+#if HALO
+    // near fibers the lines get thinner (and lighter): paper §3.4's halo in the context
+    float halo = texture(t_halo, gl_FragCoord.xy / u_size).r;
+    widen *= 1.0 - u_halo_thin * halo;
+    ink = 1.0 - u_halo_fade * halo;
+    if (widen <= 0.02 || ink <= 0.0) return;
+#endif
 #if OCTAVES
     float unit = 0.5 * u_spacing;   // planes every d/2: even ones the coarse family, odd ones new
 #else
@@ -132,13 +146,13 @@ void main() {
             // max over the 8 directions of -g.dir, in closed form
             vec2 a = abs(g);
             float reach = max(max(a.x, a.y), (a.x + a.y) * 0.70710678);
-            if (dist - band * unit < r * reach) { f_ink = 1.0; return; }
+            if (dist - band * unit < r * reach) { f_ink = ink; return; }
             continue;
         }
         for (int j = 0; j < 8; ++j) {
             vec4 q = texture(t_position, (gl_FragCoord.xy + DIRS[j] * r) / u_size);
             if (abs(q.w - c.w) > 0.01) continue;   // another object or the background
-            if (floor(distance_to_origin(q.xyz, n) / unit) < band) { f_ink = 1.0; return; }
+            if (floor(distance_to_origin(q.xyz, n) / unit) < band) { f_ink = ink; return; }
         }
     }
 }

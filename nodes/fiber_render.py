@@ -1,0 +1,64 @@
+"""`FiberRender`: streamlines as ink lines with depth-dependent halos (paper §3.1, §3.4)."""
+from __future__ import annotations
+
+import moderngl
+from pydantic import Field
+
+from inkgraph.node import Input, Node, NodeParams, Output
+from inkgraph.ports import TextureData
+
+__all__ = ["FiberRender"]
+
+
+class FiberRender(Node):
+    """Draw fiber tracts as black lines with white depth-dependent halos [Everts et al. 2009].
+
+    Each line is a view-aligned strip whose core is ink and whose halo is pushed back
+    in depth with the distance from the core: a line cuts a gap into lines behind it
+    but not into lines at about its own depth, so dense bundles stay dark.  Lines thin
+    with depth (depth cueing).  The strips are built in the vertex shader from the
+    points on the GPU; nothing is done per streamline on the CPU per frame.
+    """
+
+    category = "Fibers"
+    view_dependent = True
+    inputs = {"streamlines": Input("Streamlines")}
+    outputs = {
+        "fibers": Output("Texture", "RGBA8: r = ink (line core), g = covered (core or halo)."),
+        "depth": Output("Texture", "R32F: eye depth of the visible line, mm (0 where none)."),
+    }
+
+    class Params(NodeParams):
+        width: float = Field(4.0, gt=0, le=64, description="Strip width, core and halo, in output pixels.")
+        core: float = Field(0.4, gt=0, le=1, description="Fraction of the width that is ink.")
+        halo_depth: float = Field(4.0, ge=0, le=200, description="How far back (mm) the halo's edge is pushed: larger separates more.")
+        depth_cue: float = Field(0.4, ge=0, lt=1, description="Fraction of the width lost at the far end of the scene.")
+
+    def run(self, ctx, streamlines):
+        cam = ctx.camera
+        size = cam.size
+        color = ctx.texture(size, 4, "f1")
+        depth_out = ctx.texture(size, 1, "f4")
+        prog = ctx.program("fiber")
+        with ctx.scratch(size, depth=True) as zbuf, ctx.target([color, depth_out], zbuf, clear=(0.0, 0.0, 0.0, 0.0)):
+            if streamlines.n_segments:
+                p = self.params
+                ctx.gpu.set_uniforms(
+                    prog,
+                    u_view=cam.gl(cam.view),
+                    u_proj=cam.gl(cam.proj),
+                    u_size=(float(size[0]), float(size[1])),
+                    u_width=p.width * cam.pixel_scale,
+                    u_near=cam.near,
+                    u_far=cam.far,
+                    u_depth_cue=p.depth_cue,
+                    u_core=p.core,
+                    u_halo_depth=p.halo_depth,
+                )
+                streamlines.buffer.bind_to_storage_buffer(0)
+                streamlines.segments.bind_to_storage_buffer(1)
+                ctx.ctx.enable(moderngl.DEPTH_TEST)
+                ctx.ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
+                ctx.gpu.fullscreen(prog).render(moderngl.TRIANGLE_STRIP, vertices=4, instances=streamlines.n_segments)
+                ctx.ctx.disable(moderngl.DEPTH_TEST)
+        return {"fibers": TextureData(color, cam), "depth": TextureData(depth_out, cam)}

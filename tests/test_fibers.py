@@ -1,0 +1,98 @@
+"""FiberRender's depth-dependent halos, and the Halo that thins the context near fibers."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from inkgraph import testing
+from inkgraph.nodes import FiberRender, GBuffer, Halo, HatchLayer
+from inkgraph.ports import StreamlinesData
+
+SIZE = (160, 160)
+
+
+def _lines(lines: list[np.ndarray]) -> StreamlinesData:
+    rt = testing.runtime()
+    pts = np.concatenate(lines).astype(np.float32)
+    lengths = np.array([len(l) for l in lines])
+    offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    s = StreamlinesData(pts, offsets, lengths)
+    starts = s.segment_starts()
+    buf = rt.ctx.buffer(pts.tobytes())
+    seg = rt.ctx.buffer(starts.tobytes() if len(starts) else bytes(4))
+    testing._OWNED.extend([("obj", buf), ("obj", seg)])
+    return StreamlinesData(pts, offsets, lengths, buf, "", seg, len(starts))
+
+
+def _cross(depth_gap: float, halo_depth=6.0):
+    """A horizontal line in front (x = -depth_gap) and a vertical one behind (x = 0).
+
+    The default view looks along +x, image right is -y, up is +z."""
+    t = np.linspace(-40, 40, 41)
+    front = np.stack([np.full_like(t, -depth_gap), t, np.zeros_like(t)], 1)
+    back = np.stack([np.zeros_like(t), np.zeros_like(t), t], 1)
+    s = _lines([front, back])
+    cam = testing.camera([s.bounds, np.array([[-20, -40, -40], [20, 40, 40.0]])], SIZE, {"projection": "orthographic"})
+    out = testing.run_node(FiberRender({"width": 6, "core": 0.34, "halo_depth": halo_depth, "depth_cue": 0}), camera=cam, streamlines=s)
+    return testing.read(out["fibers"]), testing.read(out["depth"])
+
+
+def _centre_lines(ink):
+    col = int(np.argmax(ink.sum(axis=0)))   # the vertical (back) line
+    row = int(np.argmax(ink.sum(axis=1)))   # the horizontal (front) line
+    return row, col
+
+
+def test_a_line_cuts_a_gap_into_a_line_behind_it(gl):
+    img, _ = _cross(depth_gap=15.0)
+    ink = img[..., 0] > 127
+    row, col = _centre_lines(ink)
+    vertical = ink[:, col - 1 : col + 2].any(axis=1)
+    assert vertical[row - 30 : row - 5].all() and vertical[row + 5 : row + 30].all()
+    core = np.flatnonzero(ink[:, col - 20])          # the front line's core rows
+    top, bottom = core.min(), core.max()
+    # next to the crossing the back line is cut by the front line's halo (2 px each side)
+    assert not vertical[top - 2 : top].any() and not vertical[bottom + 1 : bottom + 3].any()
+    assert ink[row - 1 : row + 1, col - 30 : col + 30].any(axis=0).all()   # the front line is whole
+
+
+def test_lines_at_about_the_same_depth_do_not_cut_each_other(gl):
+    img, _ = _cross(depth_gap=0.5)
+    ink = img[..., 0] > 127
+    row, col = _centre_lines(ink)
+    vertical = ink[:, col - 1 : col + 2].any(axis=1)
+    assert vertical[row - 30 : row + 30].all()    # unbroken through the crossing
+
+
+def test_depth_output_holds_the_line_depth(gl):
+    img, depth = _cross(depth_gap=15.0)
+    row, col = _centre_lines(img[..., 0] > 127)
+    d = depth[..., 0]
+    assert d[row, col - 30] == pytest.approx(d[row - 30, col] - 15.0, abs=0.5)   # front 15 mm nearer
+    assert d[2, 2] == 0
+
+
+def test_no_streamlines_draw_nothing(gl):
+    s = _lines([np.zeros((1, 3)), np.ones((1, 3))])   # single-point streamlines: no segments
+    cam = testing.camera([np.array([[-1, -1, -1], [1, 1, 1.0]])], (32, 32))
+    out = testing.run_node(FiberRender(), camera=cam, streamlines=s)
+    assert testing.read(out["fibers"]).max() == 0
+
+
+def test_halo_thins_the_hatching_near_fibers(gl):
+    mesh = testing.quad(center=(20, 0, 0), normal=(-1, 0, 0), half=60)
+    t = np.linspace(-60, 60, 61)
+    fiber = _lines([np.stack([np.zeros_like(t), np.zeros_like(t), t], 1)])   # vertical, in front of the quad
+    cam = testing.camera([mesh.bounds], SIZE, {"projection": "orthographic", "zoom": 1.4})
+    gb = testing.run_node(GBuffer(), camera=cam, meshes=[mesh])["gbuffer"]
+    fibers = testing.run_node(FiberRender({"width": 12, "depth_cue": 0}), camera=cam, streamlines=fiber)["fibers"]
+    halo = testing.run_node(Halo({"width": 16}), camera=cam, fibers=fibers)["halo"]
+    params = {"spacing": 5, "width": 2, "directions": [(0, 0.3, 1)], "ao_guided": False, "zoom_adapt": "continuous"}
+    plain = testing.read(testing.run_node(HatchLayer(params), camera=cam, gbuffer=gb)["ink"])[..., 0] > 0
+    thinned = testing.read(testing.run_node(HatchLayer({**params, "halo_thin": 0.9}), camera=cam, gbuffer=gb, halo=halo)["ink"])[..., 0] > 0
+    h = testing.read(halo)[..., 0] / 255.0
+    near = h >= 0.35           # lines there keep at most 1 - 0.9 * 0.35 = 69 % of their width
+    far = h == 0
+    assert near.sum() > 200 and far.sum() > 2000
+    assert thinned[near].mean() < 0.8 * plain[near].mean()
+    assert thinned[far].mean() == pytest.approx(plain[far].mean(), abs=1e-9)
