@@ -154,7 +154,7 @@ def test_nodes_json_lists_every_node_with_its_schema(capsys):
     for t in ("VolumeSource", "StreamlinesSource", "SurfaceSource", "IsoExtract", "GBuffer", "SSAO", "HatchLayer", "Composite"):
         assert t in nodes
     hatch = nodes["HatchLayer"]
-    assert [i["name"] for i in hatch["inputs"]] == ["gbuffer", "ao"]
+    assert [i["name"] for i in hatch["inputs"]] == ["gbuffer", "ao", "halo"]
     assert hatch["inputs"][0]["type"] == "GBuffer" and hatch["outputs"][0] == {"name": "ink", "type": "Mask", "description": "Ink coverage, R8: 1 = ink."}
     width = hatch["params"]["properties"]["width"]
     assert width["minimum"] == 0.5 and width["maximum"] == 40 and width["default"] == 1.25
