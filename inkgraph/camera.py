@@ -68,6 +68,8 @@ def make_camera(
     d, right, up = _basis(view)
     half = math.radians(view.fov) / 2
     dist = radius / math.sin(half)
+    # stereo: parallel eyes shifted sideways, frusta sheared so that the plane at the
+    # convergence distance has zero parallax (off-axis stereo, no keystone)
     eye = center + d * dist + right * view.eye_offset
     look = center + right * view.eye_offset
     f = look - eye
@@ -89,8 +91,14 @@ def make_camera(
         px_per_mm = (short / 2) / (tan_h * dist)
         sx, sy = tan_h * w / short * near, tan_h * h / short * near
         l, r, b, t = -sx, sx, -sy, sy
+    if view.eye_offset and view.projection == "perspective":
+        conv = view.convergence or dist
+        shift = view.eye_offset * near / conv
+        l, r = l - shift, r - shift
+    origin = (0, 0)
     if tile is not None:
         tx, ty, tw, th = tile
+        origin = (tx, h - ty - th)  # GL pixel coordinates of the tile's lower-left corner
         fx0, fx1 = tx / w, (tx + tw) / w
         fy0, fy1 = 1 - (ty + th) / h, 1 - ty / h  # GL's y grows upwards
         l, r = l + (r - l) * fx0, l + (r - l) * fx1
@@ -118,4 +126,6 @@ def make_camera(
         near=float(near),
         far=float(far),
         orthographic=view.projection == "orthographic",
+        tile_origin=origin,
+        frame_size=(w, h),
     )

@@ -63,7 +63,9 @@ def _request(graph, args):
     from .executor import FrameRequest, parse_size
 
     size = parse_size(args.size) if args.size else None
-    return FrameRequest.make(graph, size=size, ssaa=args.ssaa, dpi=args.dpi)
+    if args.max_tile is not None and args.max_tile < 64:
+        raise ParamError(f"--max-tile {args.max_tile}: must be at least 64")
+    return FrameRequest.make(graph, size=size, ssaa=args.ssaa, dpi=args.dpi, stereo=args.stereo, max_tile=args.max_tile)
 
 
 def _cmd_render(args) -> int:
@@ -79,7 +81,7 @@ def _cmd_render(args) -> int:
 
     ex = Executor(graph)
     image = ex.render_array(request, args.output_port or graph.output)
-    write_image(args.output_file, image, dpi=request.dpi)
+    write_image(args.output_file, image, dpi=request.dpi, bits=args.bits)
     if not args.quiet:
         h, w = image.shape[:2]
         print(f"wrote {args.output_file} ({w}x{h})")
@@ -162,12 +164,15 @@ def _parser() -> argparse.ArgumentParser:
         sp.add_argument("--size", metavar="WxH", help="output size in pixels (default: the graph's settings)")
         sp.add_argument("--ssaa", type=int, metavar="N", help="supersampling factor per axis (1-8)")
         sp.add_argument("--dpi", type=float, help="output resolution; mark sizes are given at 96 dpi")
+        sp.add_argument("--stereo", choices=["none", "anaglyph"], help="red-cyan anaglyph (left eye red, right eye cyan)")
+        sp.add_argument("--max-tile", type=int, metavar="N", help="render in tiles of at most N framebuffer pixels a side")
         sp.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE", help="override a parameter or view.KEY (repeatable; JSON values)")
 
     r = sub.add_parser("render", help="render a graph to PNG or TIFF")
     r.add_argument("graph")
     r.add_argument("-o", dest="output_file", metavar="OUT", required=True, help="output image (.png, .tif, .tiff)")
     r.add_argument("--output", dest="output_port", metavar="NODE.PORT", help="write this node output instead of the figure")
+    r.add_argument("--bits", type=int, choices=[1, 8], help="TIFF: 1 (Group 4 line art) or 8 bits; default 1 for pure black and white")
     r.add_argument("-q", "--quiet", action="store_true")
     frame_opts(r)
     r.set_defaults(func=_cmd_render)

@@ -67,6 +67,9 @@ class FrameRequest:
     ssaa: int = 1
     dpi: float = REFERENCE_DPI
     tile: tuple[int, int, int, int] | None = None
+    stereo: str = "none"
+    eye_separation: float = 0.0
+    max_tile: int | None = None
 
     def __post_init__(self):
         w, h = self.size
@@ -76,14 +79,13 @@ class FrameRequest:
             raise ParamError(f"ssaa {self.ssaa!r}: must be between 1 and 8")
         if not (0 < self.dpi <= 9600):
             raise ParamError(f"dpi {self.dpi!r}: must be above 0 and at most 9600")
-        if w * h * self.ssaa**2 > MAX_PIXELS:
-            raise ParamError(
-                f"size {w}x{h} with ssaa {self.ssaa} needs {w * self.ssaa}x{h * self.ssaa} framebuffer pixels; "
-                f"the limit is {MAX_PIXELS} pixels"
-            )
+        if w * h > MAX_PIXELS:
+            raise ParamError(f"size {w}x{h} is {w * h} pixels; the limit is {MAX_PIXELS} pixels")
+        if self.stereo not in ("none", "anaglyph"):
+            raise ParamError(f"stereo {self.stereo!r}: must be 'none' or 'anaglyph'")
 
     @classmethod
-    def make(cls, graph: Graph, size=None, view=None, ssaa=None, dpi=None, tile=None) -> "FrameRequest":
+    def make(cls, graph: Graph, size=None, view=None, ssaa=None, dpi=None, tile=None, stereo=None, max_tile=None) -> "FrameRequest":
         s = graph.settings
         return cls(
             tuple(size if size is not None else s.size),
@@ -91,6 +93,9 @@ class FrameRequest:
             int(ssaa if ssaa is not None else s.ssaa),
             float(dpi if dpi is not None else s.dpi),
             tile,
+            stereo if stereo is not None else s.stereo,
+            s.eye_separation,
+            max_tile if max_tile is not None else s.max_tile,
         )
 
     @property
@@ -281,18 +286,8 @@ class Executor:
                 raise GraphError(f"output {o!r}: node {nid!r} has no output {port!r} (outputs: {names})")
             targets.append((nid, port))
         self._check_size(request)
-        needed = set()
-        g = self.graph.to_networkx()
-        import networkx as nx
-
-        for nid, _ in targets:
-            needed.add(nid)
-            needed |= nx.ancestors(g, nid)
-        order = [n for n in self._order if n in needed]
-        keys: dict[str, str] = {}
-        for nid in order:
-            if not self._dynamic[nid]:
-                keys[nid] = self._run(nid, None, request, keys)
+        order = self._plan([n for n, _ in targets])
+        keys = self._run_static(order, request)
         camera = self.camera_for(request, [n for n in order if not self._dynamic[n]])
         cam_key = _camera_key(camera)
         for nid in order:
@@ -300,6 +295,31 @@ class Executor:
                 keys[nid] = self._run(nid, camera, request, keys, cam_key)
         self.runtime.check_error("after rendering")
         return {f"{n}.{p}": self._cache[n].outputs[p] for n, p in targets}
+
+    def _plan(self, node_ids: list[str]) -> list[str]:
+        """The nodes the given ones need, in topological order."""
+        import networkx as nx
+
+        g = self.graph.to_networkx()
+        needed = set(node_ids)
+        for nid in node_ids:
+            needed |= nx.ancestors(g, nid)
+        return [n for n in self._order if n in needed]
+
+    def _run_static(self, order: list[str], request: FrameRequest) -> dict[str, str]:
+        keys: dict[str, str] = {}
+        for nid in order:
+            if not self._dynamic[nid]:
+                keys[nid] = self._run(nid, None, request, keys)
+        return keys
+
+    def prepare(self, request: FrameRequest, output: str | None = None) -> Camera:
+        """Run the view-independent part of what ``output`` needs; return the camera."""
+        out = output or self.graph.output
+        nid, _ = parse_endpoint(out)
+        order = self._plan([nid])
+        self._run_static(order, request)
+        return self.camera_for(request, [n for n in order if not self._dynamic[n]])
 
     def camera_for(self, request: FrameRequest, static_nodes: list[str] | None = None) -> Camera:
         """The camera of ``request``, framing the geometry of the static nodes run so far."""
@@ -409,11 +429,77 @@ class Executor:
                 )
 
     def render_array(self, request: FrameRequest, output: str | None = None) -> np.ndarray:
-        """Render and read ``output`` back as an ``(H, W, 4)`` uint8 image at output size."""
+        """Render and read ``output`` back as an ``(H, W, 4)`` uint8 image at output size.
+
+        Frames larger than the GPU allows (or than ``max_tile``) are rendered in tiles
+        that overlap by the nodes' screen margins and equal the untiled image; stereo
+        requests render both eyes through the same cache and combine them.
+        """
+        if request.stereo == "anaglyph":
+            return self._anaglyph(request, output)
+        limit = min(self.runtime.max_texture_size, *self.runtime.max_viewport)
+        if request.max_tile:
+            limit = min(limit, request.max_tile)
+        fw, fh = request.framebuffer_size
+        if request.tile is None and (fw > limit or fh > limit):
+            return self._tiled(request, output, limit)
         out = output or self.graph.output
         value = self.render(request, [out] if out else None)[out or self.graph.output]
         img = to_image(value, self.runtime, out)
         return downsample(img, request.ssaa)
+
+    def screen_margin(self, request: FrameRequest) -> int:
+        """Tile overlap: the sum of every node's screen margin, rounded up to a multiple
+        of twice the supersampling (so half-resolution passes and the SSAA resolve align)."""
+        cam = self.camera_for(request)
+        total = sum(node.screen_margin(cam) for node in self._nodes.values())
+        step = 2 * request.ssaa
+        return int(np.ceil(total / step) * step)
+
+    def _tiled(self, request: FrameRequest, output: str | None, limit: int) -> np.ndarray:
+        import dataclasses
+
+        # the scene's bounds (and so the camera) come from the view-independent nodes
+        self.prepare(request, output)
+        margin = self.screen_margin(request)
+        step = 2 * request.ssaa
+        core = (limit - 2 * margin) // step * step
+        if core < step:
+            raise ParamError(f"tiles of {limit} pixels cannot hold the {margin}-pixel overlap this graph needs; raise max_tile")
+        fw, fh = request.framebuffer_size
+        s = request.ssaa
+        result = np.empty((request.size[1], request.size[0], 4), np.uint8)
+        for ty in range(0, fh, core):
+            for tx in range(0, fw, core):
+                cw, ch = min(core, fw - tx), min(core, fh - ty)
+                x0, y0 = max(0, tx - margin), max(0, ty - margin)
+                x1, y1 = min(fw, tx + cw + margin), min(fh, ty + ch + margin)
+                sub = dataclasses.replace(request, tile=(x0, y0, x1 - x0, y1 - y0))
+                out = output or self.graph.output
+                img = to_image(self.render(sub, [out])[out], self.runtime, out)
+                crop = img[ty - y0 : ty - y0 + ch, tx - x0 : tx - x0 + cw]
+                result[ty // s : (ty + ch) // s, tx // s : (tx + cw) // s] = downsample(crop, s)
+        return result
+
+    def _anaglyph(self, request: FrameRequest, output: str | None) -> np.ndarray:
+        """Red-cyan anaglyph: the left eye's gray levels in red, the right eye's in green and blue."""
+        import dataclasses
+
+        view = request.view
+        sep = request.eye_separation
+        if sep <= 0:
+            cam = self.camera_for(dataclasses.replace(request, stereo="none"))
+            sep = float(np.linalg.norm(cam.center - cam.eye)) / 30.0
+        eyes = []
+        for sign in (-1.0, 1.0):
+            v = view.model_copy(update={"eye_offset": view.eye_offset + sign * sep / 2})
+            eyes.append(self.render_array(dataclasses.replace(request, view=v, stereo="none"), output))
+        gray = [e[..., :3].astype(np.float32) @ np.array([0.299, 0.587, 0.114], np.float32) for e in eyes]
+        out = np.empty_like(eyes[0])
+        out[..., 0] = np.clip(gray[0] + 0.5, 0, 255).astype(np.uint8)
+        out[..., 1] = out[..., 2] = np.clip(gray[1] + 0.5, 0, 255).astype(np.uint8)
+        out[..., 3] = 255
+        return out
 
     def release(self) -> None:
         """Release every cached result (textures go back to the pool)."""

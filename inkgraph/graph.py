@@ -10,7 +10,7 @@ import difflib
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Optional
+from typing import TYPE_CHECKING, Any, Literal, Optional
 
 import networkx as nx
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -53,6 +53,9 @@ class RenderSettings(BaseModel):
     size: tuple[int, int] = Field((935, 888), description="Output width and height in pixels.")
     ssaa: int = Field(1, ge=1, le=8, description="Supersampling factor per axis.")
     dpi: float = Field(96.0, gt=0, le=9600, description="Output resolution; mark sizes are given at 96 dpi.")
+    stereo: Literal["none", "anaglyph"] = Field("none", description="Red-cyan anaglyph: left eye in red, right eye in cyan.")
+    eye_separation: float = Field(0.0, ge=0, le=1000, description="Stereo: distance between the eyes, mm; 0 = 1/30 of the viewing distance.")
+    max_tile: Optional[int] = Field(None, ge=64, le=65536, description="Render in tiles of at most this many framebuffer pixels a side (default: the GPU's limit).")
 
 
 @dataclass

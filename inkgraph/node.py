@@ -127,6 +127,15 @@ class Node:
         """
         return []
 
+    def screen_margin(self, camera: "Any") -> float:
+        """How far (framebuffer pixels) this node looks around a pixel.
+
+        Tiled renders overlap tiles by the sum of the margins of a graph's nodes, so
+        screen-space neighbourhoods (SSAO radius, hatching taps, halo grid) join
+        seamlessly.  Default: 0 (purely per-pixel or geometric).
+        """
+        return 0.0
+
     def cache_token(self, ctx: "Any") -> Any:
         """Extra state the result depends on beyond params and inputs (a file's mtime)."""
         return None

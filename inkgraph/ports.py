@@ -50,6 +50,11 @@ class Camera:
     center : (3,) ndarray
         Scene centre.
     orthographic : bool
+    tile_origin : (int, int)
+        Where this framebuffer's lower-left pixel lies in the full frame (tiled renders):
+        screen-space patterns anchor to the full frame so tiles join seamlessly.
+    frame_size : (int, int)
+        Size of the full frame (equal to ``size`` unless tiled).
     """
 
     view: np.ndarray
@@ -62,6 +67,8 @@ class Camera:
     near: float
     far: float
     orthographic: bool = False
+    tile_origin: tuple[int, int] = (0, 0)
+    frame_size: tuple[int, int] | None = None
 
     @property
     def view_proj(self) -> np.ndarray:

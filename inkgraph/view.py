@@ -30,3 +30,4 @@ class View(BaseModel):
     projection: Literal["perspective", "orthographic"] = Field("perspective", description="Projection kind.")
     center: Optional[Vec3] = Field(None, description="Orbit centre in world mm; default: the scene's centre.")
     eye_offset: float = Field(0.0, ge=-1000, le=1000, description="Sideways eye shift in mm (stereo); 0 = mono.")
+    convergence: float = Field(0.0, ge=0, le=100000, description="Stereo: distance (mm) of zero parallax from the eye; 0 = the scene's centre.")

@@ -25,6 +25,9 @@ class Halo(Node):
     class Params(NodeParams):
         width: float = Field(12.0, gt=0, le=200, description="Extent of the 5x5 sampling grid, output pixels.")
 
+    def screen_margin(self, camera) -> float:
+        return self.params.width * camera.pixel_scale + 1.0
+
     def run(self, ctx, fibers):
         cam = fibers.camera or ctx.camera
         size = fibers.size

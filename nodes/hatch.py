@@ -128,6 +128,10 @@ class HatchLayer(Node):
             gbuffer.position.filter = (ctx.ctx.NEAREST, ctx.ctx.NEAREST)
         return {"ink": TextureData(ink, cam, display="ink")}
 
+    def screen_margin(self, camera) -> float:
+        p = self.params
+        return p.width * camera.pixel_scale / 0.97449536 * (1.0 + p.dark_gain) + 2.0
+
     def spacing_mm(self, cam) -> tuple[float, float]:
         """World spacing ``d`` of the coarse line family and the half-family's drawn fraction.
 

@@ -51,6 +51,12 @@ class SSAO(Node):
         half_resolution: bool = Field(False, description="Compute at half resolution (paper §3.2.3).")
         denoise: bool = Field(True, description="Average out the 4x4 rotation pattern (depth-aware), so gated hatching is not dashed.")
 
+    def screen_margin(self, camera) -> float:
+        # the sampling radius seen at the near plane, where it is largest; the denoise box
+        dist = float(np.linalg.norm(camera.center - camera.eye))
+        scale = 2.0 if self.params.half_resolution else 1.0
+        return self.params.radius * camera.px_per_mm * dist / max(camera.near, 1e-6) + 4 * scale
+
     def run(self, ctx, gbuffer):
         p = self.params
         cam = gbuffer.camera
@@ -80,6 +86,7 @@ class SSAO(Node):
                     u_kernel=kernel.tobytes(),
                     u_rim=p.rim,
                     u_rim_power=p.rim_power,
+                    u_tile_origin=tuple(o // 2 if p.half_resolution else o for o in cam.tile_origin),
                 )
                 ctx.gpu.draw_fullscreen(prog)
             if p.denoise:

@@ -9,6 +9,7 @@
 uniform sampler2D t_position;   // xyz world, w object id
 uniform sampler2D t_normal;     // xyz world normal, w eye depth
 uniform vec2 u_out_size;        // size of the AO target (half resolution allowed)
+uniform ivec2 u_tile_origin;    // of this tile in the AO target's full frame, so the pattern joins
 uniform float u_radius;         // mm
 uniform float u_bias;           // mm
 uniform float u_intensity;
@@ -30,7 +31,7 @@ void main() {
     if (pos.w < 0.5) { f_ao = 1.0; return; }
     vec3 n = normalize(mat3(u_view) * texelFetch(t_normal, px, 0).xyz);
     vec3 p = (u_view * vec4(pos.xyz, 1.0)).xyz;
-    ivec2 b = ivec2(gl_FragCoord.xy) & 3;
+    ivec2 b = (ivec2(gl_FragCoord.xy) + u_tile_origin) & 3;
     float a = (BAYER[b.y * 4 + b.x] + 0.5) / 16.0 * 6.28318530718;
     vec3 r = vec3(cos(a), sin(a), 0.0);
     if (abs(dot(r, n)) > 0.99) r = vec3(0.0, cos(a), sin(a));

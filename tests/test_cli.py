@@ -205,3 +205,26 @@ def test_default_preset_renders(tmp_path):
     ink = img < 128
     assert (img[~obj] == 255).all()
     assert ink[obj].mean() > 0.03
+
+
+def test_line_art_tiff_is_one_bit_group4(capsys, write_graph, tmp_path, gl):
+    g = write_graph(ball_graph())
+    out = tmp_path / "print.tif"
+    code, _, err = run(capsys, "render", g, "-o", out, "--size", "96x80", "--dpi", "1200")
+    assert code == 0, err
+    im = Image.open(out)
+    assert im.mode == "1" and im.info["compression"] == "group4"
+    assert round(im.info["dpi"][0]) == 1200
+    out8 = tmp_path / "gray.tif"
+    assert run(capsys, "render", g, "-o", out8, "--size", "96x80", "--bits", "8")[0] == 0
+    assert Image.open(out8).mode == "L"
+
+
+def test_stereo_and_tiles_from_the_cli(capsys, write_graph, tmp_path, gl):
+    g = write_graph(ball_graph())
+    a, b = tmp_path / "a.png", tmp_path / "b.png"
+    assert run(capsys, "render", g, "-o", a, "--size", "96x80", "--stereo", "anaglyph")[0] == 0
+    rgb = np.asarray(Image.open(a).convert("RGB"))
+    assert not np.array_equal(rgb[..., 0], rgb[..., 1])      # red and cyan eyes differ
+    assert run(capsys, "render", g, "-o", b, "--size", "200x160", "--max-tile", "128")[0] == 0
+    _check_error(capsys, ["render", g, "-o", tmp_path / "c.png", "--max-tile", "10"], "--max-tile 10: must be at least 64", tmp_path / "c.png")
