@@ -1,5 +1,7 @@
-"""`Composite`: ink layers laid over paper into the final RGBA image (paper §3.4)."""
+"""`Composite`: context and focus layers into the final RGBA image (paper §3.4, §3.5)."""
 from __future__ import annotations
+
+from typing import Literal
 
 import moderngl
 from pydantic import Field
@@ -12,29 +14,52 @@ __all__ = ["Composite"]
 
 
 class Composite(Node):
-    """Compose ink layers (hatching...) in link order over a paper colour.
+    """Compose the figure: ink layers (hatching...) over paper, then the fibers.
 
-    The result is an RGBA8 image of the frame: the figure.
+    Fibers are depth-sorted against the surfaces of ``gbuffer`` (hidden ones stay
+    hidden, paper §3.4) or drawn see-through (paper Fig. 10).  ``style`` de-emphasises
+    the context (paper §3.5): ``screen`` draws context marks in gray and fibers in
+    black; ``print`` draws everything pure black on white; ``custom`` uses ``ink``.
     """
 
     category = "Output"
     view_dependent = True
-    inputs = {"layers": Input("Mask", multiple=True, description="Ink masks, drawn in link order.")}
+    inputs = {
+        "layers": Input("Mask", required=False, multiple=True, description="Context ink masks, drawn in link order."),
+        "fibers": Input("Texture", required=False, description="FiberRender's fibers."),
+        "fiber_depth": Input("Texture", required=False, description="FiberRender's depth, for depth-sorted compositing."),
+        "gbuffer": Input("GBuffer", required=False, description="The surfaces that may hide fibers."),
+    }
     outputs = {"image": Output("Image", "The composed RGBA8 image.")}
 
     class Params(NodeParams):
+        style: Literal["custom", "screen", "print"] = Field("custom", description="screen: gray context, black fibers; print: pure black and white; custom: the ink colour.")
+        mode: Literal["depth_sorted", "see_through"] = Field("depth_sorted", description="Hide fibers behind surfaces, or show them through (paper Fig. 10).")
         paper: Vec3 = Field((1.0, 1.0, 1.0), description="Background colour, RGB 0..1.")
-        ink: Vec3 = Field((0.0, 0.0, 0.0), description="Ink colour, RGB 0..1 (gray de-emphasises, paper §3.5).")
+        ink: Vec3 = Field((0.0, 0.0, 0.0), description="Context ink colour (style 'custom'), RGB 0..1.")
+        screen_gray: float = Field(0.55, ge=0, le=1, description="Gray level of context marks in style 'screen'.")
+        fiber_ink: Vec3 = Field((0.0, 0.0, 0.0), description="Colour of the fibers' cores.")
 
-    def run(self, ctx, layers):
-        cam = next((l.camera for l in layers if l.camera is not None), ctx.camera)
+    def context_ink(self) -> tuple[float, float, float]:
+        p = self.params
+        if p.style == "screen":
+            return (p.screen_gray,) * 3
+        if p.style == "print":
+            return (0.0, 0.0, 0.0)
+        return tuple(p.ink)
+
+    def run(self, ctx, layers, fibers=None, fiber_depth=None, gbuffer=None):
+        p = self.params
+        sources = list(layers) + [x for x in (fibers,) if x is not None]
+        cam = next((l.camera for l in sources if l.camera is not None), ctx.camera)
         size = cam.size if cam is not None else ctx.size
         img = ctx.texture(size, 4, "f1")
-        prog = ctx.program("composite")
-        with ctx.target([img], clear=(*self.params.paper, 1.0)):
+        binary = p.style == "print"
+        with ctx.target([img], clear=(*p.paper, 1.0)):
+            prog = ctx.program("composite", {"BINARY": binary})
             ctx.ctx.enable(moderngl.BLEND)
             ctx.ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA, moderngl.ZERO, moderngl.ONE
-            ctx.gpu.set_uniforms(prog, u_size=(float(size[0]), float(size[1])), u_ink=tuple(self.params.ink), t_ink=0)
+            ctx.gpu.set_uniforms(prog, u_size=(float(size[0]), float(size[1])), u_ink=self.context_ink(), t_ink=0)
             for layer in layers:
                 layer.texture.filter = (ctx.ctx.LINEAR, ctx.ctx.LINEAR)
                 layer.texture.use(0)
@@ -42,4 +67,24 @@ class Composite(Node):
                 layer.texture.filter = (ctx.ctx.NEAREST, ctx.ctx.NEAREST)
             ctx.ctx.disable(moderngl.BLEND)
             ctx.ctx.blend_func = moderngl.DEFAULT_BLENDING
+            if fibers is not None:
+                fprog = ctx.program("composite_fibers")
+                fibers.texture.use(0)
+                sorted_ = p.mode == "depth_sorted" and gbuffer is not None and fiber_depth is not None
+                if fiber_depth is not None:
+                    fiber_depth.texture.use(1)
+                if gbuffer is not None:
+                    gbuffer.normal.use(2)
+                ctx.gpu.set_uniforms(
+                    fprog,
+                    t_fibers=0,
+                    t_fiber_depth=1,
+                    t_normal=2,
+                    u_depth_sorted=sorted_,
+                    u_has_surfaces=gbuffer is not None,
+                    u_ink=tuple(p.fiber_ink),
+                    u_paper=tuple(p.paper),
+                    u_size=(float(size[0]), float(size[1])),
+                )
+                ctx.gpu.draw_fullscreen(fprog)
         return {"image": TextureData(img, cam)}

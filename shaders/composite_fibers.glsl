@@ -1,0 +1,28 @@
+// Fibers over the context (paper §3.4, Fig. 9): where a fiber's strip covers a pixel,
+// its core is drawn in ink and its halo in paper.  Depth-sorted: only where the fiber
+// is nearer than the surface there, so hidden fibers stay hidden and fibers are seen
+// through cutting planes (clipped surfaces); see-through: everywhere (paper Fig. 10).
+#include "lib/fullscreen.glsl"
+
+#if defined FRAGMENT_SHADER
+uniform sampler2D t_fibers;      // r: core ink, g: covered
+uniform sampler2D t_fiber_depth; // eye depth of the fiber, mm
+uniform sampler2D t_normal;      // surfaces: w = eye depth, 0 = none
+uniform bool u_depth_sorted;
+uniform bool u_has_surfaces;
+uniform vec3 u_ink;
+uniform vec3 u_paper;
+uniform vec2 u_size;
+in vec2 v_uv;
+layout(location = 0) out vec4 f_color;
+void main() {
+    vec2 uv = gl_FragCoord.xy / u_size;
+    vec4 f = texture(t_fibers, uv);
+    if (f.g < 0.5) discard;
+    if (u_depth_sorted && u_has_surfaces) {
+        float surface = texture(t_normal, uv).w;
+        if (surface > 0.0 && texture(t_fiber_depth, uv).r > surface) discard;
+    }
+    f_color = vec4(f.r > 0.5 ? u_ink : u_paper, 1.0);
+}
+#endif
