@@ -113,6 +113,11 @@ def _cmd_nodes(args) -> int:
         json.dump(entries, sys.stdout, indent=2)
         sys.stdout.write("\n")
         return 0
+    if args.markdown:
+        from .docs import nodes_markdown
+
+        sys.stdout.write(nodes_markdown(entries))
+        return 0
     for e in entries:
         ins = ", ".join(f"{i['name']}: {i['type']}{'[]' if i['multiple'] else ''}{'' if i['required'] else '?'}" for i in e["inputs"])
         outs = ", ".join(f"{o['name']}: {o['type']}" for o in e["outputs"])
@@ -184,6 +189,7 @@ def _parser() -> argparse.ArgumentParser:
 
     n = sub.add_parser("nodes", help="list node types with their ports and parameters")
     n.add_argument("--json", action="store_true", help="machine-readable, with each parameter model's JSON Schema")
+    n.add_argument("--markdown", action="store_true", help="the node reference as Markdown (docs/nodes.md)")
     n.set_defaults(func=_cmd_nodes)
 
     s = sub.add_parser("schema", help="print the JSON Schema of graph files")

@@ -330,7 +330,9 @@ class Graph:
     ) -> "np.ndarray":
         """Render the figure (or ``output``) to an ``(H, W, 4)`` uint8 array.
 
-        Repeated calls reuse one executor, so only what changed re-runs.
+        Repeated calls reuse one executor, so only what changed re-runs.  The result is
+        a :class:`~inkgraph.rendering.Rendering`: a numpy array that Jupyter shows inline.
+        Any node's output can be pulled out with ``output="NODE.PORT"``.
         """
         from .executor import Executor, FrameRequest
 
@@ -340,8 +342,10 @@ class Graph:
             self._executor.update(self)
         if isinstance(view, dict):
             view = self.view.model_copy(update=view)
+        from .rendering import Rendering
+
         req = FrameRequest.make(self, size=size, view=view, ssaa=ssaa, dpi=dpi)
-        return self._executor.render_array(req, output or self.output)
+        return Rendering(self._executor.render_array(req, output or self.output), dpi=req.dpi)
 
     @property
     def executor(self):

@@ -228,3 +228,12 @@ def test_stereo_and_tiles_from_the_cli(capsys, write_graph, tmp_path, gl):
     assert not np.array_equal(rgb[..., 0], rgb[..., 1])      # red and cyan eyes differ
     assert run(capsys, "render", g, "-o", b, "--size", "200x160", "--max-tile", "128")[0] == 0
     _check_error(capsys, ["render", g, "-o", tmp_path / "c.png", "--max-tile", "10"], "--max-tile 10: must be at least 64", tmp_path / "c.png")
+
+
+def test_the_committed_node_reference_is_current(capsys):
+    from pathlib import Path
+
+    committed = Path(__file__).resolve().parent.parent / "docs" / "nodes.md"
+    code, out, _ = run(capsys, "nodes", "--markdown")
+    assert code == 0
+    assert committed.read_text() == out, "docs/nodes.md is stale: run `inkgraph nodes --markdown > docs/nodes.md`"

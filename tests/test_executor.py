@@ -132,3 +132,16 @@ def test_every_intermediate_can_be_looked_at(ball):
         assert img.shape == (128, 160, 4) and img.dtype == np.uint8
     with pytest.raises(ParamError, match="output 'iso.mesh' is a Mesh, not an image"):
         ball.render(output="iso.mesh")
+
+
+def test_render_returns_an_array_that_shows_itself(ball, tmp_path):
+    from PIL import Image
+    import io
+
+    img = ball.render(size=(64, 48))
+    assert isinstance(img, np.ndarray) and img.shape == (48, 64, 4)
+    png = img._repr_png_()
+    assert Image.open(io.BytesIO(png)).size == (64, 48)
+    img.save(tmp_path / "x.png")
+    assert np.array_equal(np.asarray(Image.open(tmp_path / "x.png").convert("RGBA")), np.asarray(img))
+    assert type(img[..., 0] < 128) is np.ndarray or isinstance(img[..., 0] < 128, np.ndarray)
