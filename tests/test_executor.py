@@ -144,4 +144,4 @@ def test_render_returns_an_array_that_shows_itself(ball, tmp_path):
     assert Image.open(io.BytesIO(png)).size == (64, 48)
     img.save(tmp_path / "x.png")
     assert np.array_equal(np.asarray(Image.open(tmp_path / "x.png").convert("RGBA")), np.asarray(img))
-    assert type(img[..., 0] < 128) is np.ndarray or isinstance(img[..., 0] < 128, np.ndarray)
+    assert type(img[..., 0] < 128) is np.ndarray   # arithmetic gives plain arrays back
