@@ -172,8 +172,9 @@ class RunContext:
         self._owned.append(("obj", obj))
         return obj
 
-    def program(self, name: str, defines: dict | None = None):
-        return self.gpu.program(name, defines)
+    def program(self, name: str, defines: dict | None = None, root=None):
+        """A compiled program of ``shaders/NAME.glsl``; plugins pass their own shader ``root``."""
+        return self.gpu.program(name, defines, root)
 
     @contextmanager
     def target(self, color: list, depth=None, clear: tuple | None = None):
