@@ -3,14 +3,17 @@ from __future__ import annotations
 
 from typing import Literal
 
-import moderngl
+import numpy as np
 from pydantic import Field
 
+from inkgraph.errors import ParamError
 from inkgraph.node import Input, Node, NodeParams, Output
 from inkgraph.ports import TextureData
 from inkgraph.view import Vec3
 
 __all__ = ["Composite"]
+
+MAX_LAYERS = 8
 
 
 class Composite(Node):
@@ -55,18 +58,24 @@ class Composite(Node):
         size = cam.size if cam is not None else ctx.size
         img = ctx.texture(size, 4, "f1")
         binary = p.style == "print"
+        if len(layers) > MAX_LAYERS:
+            raise ParamError(f"{len(layers)} ink layers linked into 'layers'; Composite takes at most {MAX_LAYERS}")
         with ctx.target([img], clear=(*p.paper, 1.0)):
-            prog = ctx.program("composite", {"BINARY": binary})
-            ctx.ctx.enable(moderngl.BLEND)
-            ctx.ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA, moderngl.ZERO, moderngl.ONE
-            ctx.gpu.set_uniforms(prog, u_size=(float(size[0]), float(size[1])), u_ink=self.context_ink(), t_ink=0)
-            for layer in layers:
-                layer.texture.filter = (ctx.ctx.LINEAR, ctx.ctx.LINEAR)
-                layer.texture.use(0)
+            if layers:
+                prog = ctx.program("composite", {"BINARY": binary, "LAYERS": len(layers)})
+                for k, layer in enumerate(layers):
+                    layer.texture.filter = (ctx.ctx.LINEAR, ctx.ctx.LINEAR)
+                    layer.texture.use(k)
+                ctx.gpu.set_uniforms(
+                    prog,
+                    u_size=(float(size[0]), float(size[1])),
+                    u_ink=self.context_ink(),
+                    u_paper=tuple(p.paper),
+                    t_ink=np.arange(len(layers), dtype="i4").tobytes(),
+                )
                 ctx.gpu.draw_fullscreen(prog)
-                layer.texture.filter = (ctx.ctx.NEAREST, ctx.ctx.NEAREST)
-            ctx.ctx.disable(moderngl.BLEND)
-            ctx.ctx.blend_func = moderngl.DEFAULT_BLENDING
+                for layer in layers:
+                    layer.texture.filter = (ctx.ctx.NEAREST, ctx.ctx.NEAREST)
             if fibers is not None:
                 fprog = ctx.program("composite_fibers")
                 fibers.texture.use(0)

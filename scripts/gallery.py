@@ -1,0 +1,88 @@
+#!/usr/bin/env python3
+"""Render every preset in graphs/ into docs/gallery/ and write docs/gallery.md.
+
+    python scripts/gallery.py [--size WxH] [--only NAME ...]
+
+Each image is shown beside the paper figure it corresponds to and the command that
+made it.  Presets render with their own settings unless --size is given (the gallery
+uses a reduced size so the page stays light; the command shown is the full one).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+PAPER = {
+    "hatched_brain": "Fig. 6 (style): SSAO-guided hatching of the brain",
+    "fig01_in_situ": "Fig. 1: fiber tracts in situ, two cutting planes with stippled gray matter",
+    "fig06_ssao_hatching": "Fig. 6: ambient occlusion decides where to hatch",
+    "fig07_stipple_gray_matter": "Fig. 7: gray matter stippled on a cutting plane",
+    "fig10_halo_see_through": "Fig. 10(a): fibers seen through the brain, with a halo",
+    "fig11a_screen": "Fig. 11(a): gray context for the screen",
+    "fig11b_print": "Fig. 11(b): thin black lines for print",
+    "fig12_brain_skull": "Fig. 12: cross-hatched brain, parallel-hatched skull",
+    "fig13_anaglyph": "Fig. 13: anaglyph of Fig. 1",
+    "fig14_tumour": "Fig. 14: fibers wrapping a tumour",
+}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", default="935x888", help="gallery image size (default 935x888)")
+    ap.add_argument("--only", nargs="*", help="preset names to render")
+    args = ap.parse_args()
+    out_dir = ROOT / "docs" / "gallery"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    presets = sorted((ROOT / "graphs").glob("*.json"))
+    if args.only:
+        presets = [p for p in presets if p.stem in args.only]
+    rows = []
+    failed = 0
+    for preset in presets:
+        doc = json.loads(preset.read_text())
+        image = out_dir / f"{preset.stem}.png"
+        cmd = [sys.executable, "-m", "inkgraph.cli", "render", str(preset), "-o", str(image), "--size", args.size, "-q"]
+        t = time.perf_counter()
+        p = subprocess.run(cmd, capture_output=True, text=True)
+        dt = time.perf_counter() - t
+        if p.returncode != 0:
+            print(f"{preset.name}: FAILED\n{p.stderr}", file=sys.stderr)
+            failed += 1
+            continue
+        print(f"{preset.name}: {dt:.1f} s", file=sys.stderr)
+        rows.append((preset, doc, image))
+    lines = [
+        "# Gallery",
+        "",
+        "Every preset in `graphs/`, rendered by `python scripts/gallery.py` "
+        f"(at {args.size}; each preset's own size is in its `settings`).",
+        "",
+    ]
+    for preset, doc, image in rows:
+        title = doc.get("title") or preset.stem
+        lines += [
+            f"## {title}",
+            "",
+            f"*Paper:* {PAPER.get(preset.stem, '—')}",
+            "",
+            doc.get("description", ""),
+            "",
+            f"![{title}](gallery/{image.name})",
+            "",
+            "```sh",
+            f"inkgraph render graphs/{preset.name} -o {preset.stem}.png",
+            "```",
+            "",
+        ]
+    (ROOT / "docs" / "gallery.md").write_text(re.sub(r"\n{3,}", "\n\n", "\n".join(lines)).rstrip() + "\n")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
