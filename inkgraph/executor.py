@@ -20,6 +20,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
+import networkx as nx
 import numpy as np
 
 from .camera import make_camera
@@ -253,6 +254,7 @@ class Executor:
                 _release_owned(self.runtime.pool, self._cache.pop(nid).owned)
         self._nodes = nodes
         self._order = self.graph.topological_order()
+        self._nx = self.graph.to_networkx()
         self._inputs: dict[str, list] = {nid: [] for nid in nodes}
         for link in self.graph.links:
             self._inputs[link.dst].append(link)
@@ -299,12 +301,10 @@ class Executor:
 
     def _plan(self, node_ids: list[str]) -> list[str]:
         """The nodes the given ones need, in topological order."""
-        import networkx as nx
 
-        g = self.graph.to_networkx()
         needed = set(node_ids)
         for nid in node_ids:
-            needed |= nx.ancestors(g, nid)
+            needed |= nx.ancestors(self._nx, nid)
         return [n for n in self._order if n in needed]
 
     def _run_static(self, order: list[str], request: FrameRequest) -> dict[str, str]:
