@@ -502,6 +502,17 @@ class Executor:
         out[..., 3] = 255
         return out
 
+    def gl_objects(self) -> dict[str, int]:
+        """A census of the GL objects this executor and its runtime hold."""
+        owned = sum(len(e.owned) for e in self._cache.values())
+        pool = self.runtime.pool
+        return {
+            "cached_results": owned,
+            "pooled_textures": pool.allocated,
+            "textures_in_use": pool.live,
+            "programs": len(self.runtime._programs),
+        }
+
     def release(self) -> None:
         """Release every cached result (textures go back to the pool)."""
         for entry in self._cache.values():
