@@ -1,6 +1,12 @@
-"""Image files: PNG and TIFF through Pillow, written atomically with their DPI."""
+"""Image files: PNG and TIFF through Pillow, written atomically with their DPI.
+
+Text metadata (``text``) goes into PNG ``iTXt`` chunks, or for TIFF into the
+ImageDescription tag as one JSON object, so it travels inside the image file and is
+replaced together with it (batch rendering records there what made an image).
+"""
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -8,9 +14,10 @@ import numpy as np
 from .errors import ParamError
 from .fileio import atomic_write
 
-__all__ = ["write_image", "IMAGE_SUFFIXES", "check_image_path"]
+__all__ = ["write_image", "read_image_text", "IMAGE_SUFFIXES", "check_image_path"]
 
 IMAGE_SUFFIXES = {".png": "PNG", ".tif": "TIFF", ".tiff": "TIFF"}
+_TIFF_DESCRIPTION = 270  # ImageDescription
 
 
 def check_image_path(path: str | Path) -> str:
@@ -27,11 +34,12 @@ def check_image_path(path: str | Path) -> str:
     return IMAGE_SUFFIXES[suffix]
 
 
-def write_image(path: str | Path, image: np.ndarray, dpi: float | None = None) -> None:
+def write_image(path: str | Path, image: np.ndarray, dpi: float | None = None, text: dict[str, str] | None = None) -> None:
     """Write an ``(H, W, 4)`` or ``(H, W, 3)`` uint8 image atomically.
 
     An opaque RGBA image is stored as RGB.  The old file, if any, is replaced only
-    once the new one is complete.
+    once the new one is complete.  ``text`` key/value pairs are stored in the file
+    (see `read_image_text`).
     """
     from PIL import Image
 
@@ -45,5 +53,35 @@ def write_image(path: str | Path, image: np.ndarray, dpi: float | None = None) -
         kwargs["dpi"] = (float(dpi), float(dpi))
     if fmt == "TIFF":
         kwargs["compression"] = "tiff_deflate"
+        if text:
+            kwargs["tiffinfo"] = {_TIFF_DESCRIPTION: json.dumps(dict(text), sort_keys=True)}
+    elif text:
+        from PIL.PngImagePlugin import PngInfo
+
+        info = PngInfo()
+        for key, value in text.items():
+            info.add_itxt(key, value)
+        kwargs["pnginfo"] = info
     with atomic_write(path, "wb") as f:
         pil.save(f, format=fmt, **kwargs)
+
+
+def read_image_text(path: str | Path) -> dict[str, str]:
+    """The ``text`` an image was written with; ``{}`` for none or an unreadable file.
+
+    Reads only the file's header (the text is stored before the pixels).
+    """
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as im:
+            if im.format == "TIFF":
+                raw = im.tag_v2.get(_TIFF_DESCRIPTION)
+                try:
+                    doc = json.loads(raw) if isinstance(raw, str) else {}
+                except json.JSONDecodeError:
+                    return {}
+                return {str(k): str(v) for k, v in doc.items()} if isinstance(doc, dict) else {}
+            return {str(k): v for k, v in im.info.items() if isinstance(v, str)}
+    except (OSError, UnidentifiedImageError, SyntaxError, ValueError):
+        return {}
