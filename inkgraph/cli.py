@@ -1,4 +1,4 @@
-"""The ``inkgraph`` command: render, validate, nodes, schema, bench.
+"""The ``inkgraph`` command: render, validate, nodes, schema, bench, batch, animate.
 
 User mistakes print one ``error:`` line each on stderr and exit with status 2,
 with no traceback and no output file; status 1 means a bug in inkgraph.
@@ -124,8 +124,9 @@ def _cmd_nodes(args) -> int:
 
 def _cmd_schema(args) -> int:
     from .graphfile import graph_schema
+    from .manifest import manifest_schema
 
-    json.dump(graph_schema(), sys.stdout, indent=2)
+    json.dump(manifest_schema() if args.manifest else graph_schema(), sys.stdout, indent=2)
     sys.stdout.write("\n")
     return 0
 
@@ -145,6 +146,24 @@ def _cmd_bench(args) -> int:
 
         print(format_report(report))
     return 0
+
+
+def _cmd_batch(args) -> int:
+    from .batch import run_batch
+
+    report = run_batch(args.manifest, graph=args.graph, log=args.log, workers=args.workers, scheduler=args.scheduler, force=args.force, quiet=args.quiet)
+    return report.exit_status
+
+
+def _cmd_animate(args) -> int:
+    from .animate import animate
+
+    report = animate(
+        args.graph, args.output_file, frames=args.frames, fps=args.fps, turntable=args.turntable, zoom=args.zoom,
+        sweeps=args.sweep, sets=args.set, size=args.size, ssaa=args.ssaa, dpi=args.dpi, output_port=args.output_port,
+        workers=args.workers, scheduler=args.scheduler, force=args.force, quiet=args.quiet,
+    )
+    return report.exit_status
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -182,6 +201,7 @@ def _parser() -> argparse.ArgumentParser:
     n.set_defaults(func=_cmd_nodes)
 
     s = sub.add_parser("schema", help="print the JSON Schema of graph files")
+    s.add_argument("--manifest", action="store_true", help="the schema of batch manifests instead")
     s.set_defaults(func=_cmd_schema)
 
     b = sub.add_parser("bench", help="time cold, orbit and parameter-change frames, per node")
@@ -191,6 +211,33 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--json", action="store_true")
     frame_opts(b)
     b.set_defaults(func=_cmd_bench)
+
+    def cluster_opts(sp):
+        c = sp.add_mutually_exclusive_group()
+        c.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: one per GPU, else half the cores)")
+        c.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on an existing dask cluster instead")
+        sp.add_argument("--force", action="store_true", help="render outputs that are up to date too")
+        sp.add_argument("-q", "--quiet", action="store_true", help="no progress and no summary; errors only")
+
+    bt = sub.add_parser("batch", help="render the jobs of a manifest (JSON or CSV) on a dask cluster")
+    bt.add_argument("manifest")
+    bt.add_argument("--graph", metavar="GRAPH", help="graph for jobs that name none (replaces defaults.graph)")
+    bt.add_argument("--log", metavar="FILE", help="log file (default: MANIFEST.log beside the manifest)")
+    cluster_opts(bt)
+    bt.set_defaults(func=_cmd_batch)
+
+    a = sub.add_parser("animate", help="turntable, zoom or parameter sweep to .gif, .mp4 or a folder of frames")
+    a.add_argument("graph")
+    a.add_argument("-o", dest="output_file", metavar="OUT", required=True, help="OUT.gif, OUT.mp4, or FRAMES_DIR/ for PNG frames")
+    a.add_argument("--frames", type=int, default=36, metavar="N", help="number of frames (default 36)")
+    a.add_argument("--fps", type=float, default=12.0, help="frames per second of the video (default 12)")
+    a.add_argument("--turntable", type=float, nargs="?", const=360.0, metavar="DEGREES", help="sweep the azimuth by DEGREES (default 360; the default motion)")
+    a.add_argument("--zoom", metavar="START:END", help="sweep the zoom")
+    a.add_argument("--sweep", action="append", default=[], metavar="NODE.PARAM=START:END", help="sweep a numeric parameter (repeatable)")
+    a.add_argument("--output", dest="output_port", metavar="NODE.PORT", help="animate this node output instead of the figure")
+    frame_opts(a)
+    cluster_opts(a)
+    a.set_defaults(func=_cmd_animate)
     return p
 
 

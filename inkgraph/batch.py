@@ -1,0 +1,474 @@
+"""``inkgraph batch``: many renders on dask.distributed, resumable, with a progress bar.
+
+Jobs (see :mod:`inkgraph.manifest`) are checked on the client, then run as dask
+tasks: on a local cluster of worker processes by default (``workers``), or on an
+existing cluster by address (``scheduler``), so scaling out is configuration.
+
+Each worker process renders on one dedicated thread that makes the process's only
+GL context when its first job arrives (never before a fork: local workers are
+started with ``spawn``).  Jobs of one graph on one worker reuse one
+:class:`~inkgraph.executor.Executor`, so view-independent results (the extracted
+iso-surface) are computed once per worker, not once per job.  A worker on a
+machine with GPUs is pinned to one EGL device, round robin over the machine's
+workers, unless ``INKGRAPH_EGL_DEVICE`` is already set for it.
+
+A job whose output exists and records the same graph, overrides, frame and
+inkgraph version is skipped (``force`` redoes it).  A failing job does not stop the
+others; its ``error:`` lines are printed and written to the log.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import os
+import socket
+import sys
+import threading
+import time
+import traceback
+import warnings
+from collections import OrderedDict, defaultdict
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterator, TextIO
+
+from .errors import DataError, InkgraphError, InkgraphWarning, ParamError
+from .manifest import RECORD_KEY, Job, check_manifest, graph_digest, is_up_to_date
+
+__all__ = ["JobResult", "BatchReport", "render_job", "run_jobs", "run_batch", "default_workers", "log_path_for"]
+
+_MAX_EXECUTORS = 4  # graphs whose executors a worker keeps (least recently used go)
+_CONNECT_TIMEOUT_S = 10
+_WORKER_TIMEOUT_S = 60
+
+
+@dataclass
+class JobResult:
+    """What became of one job.
+
+    ``status`` is ``"ok"``, ``"skipped"`` (up to date), ``"failed"`` (a user error:
+    ``errors`` holds its ``error:`` lines) or ``"crashed"`` (a bug; ``errors`` holds
+    the traceback).  ``ran`` lists the nodes that ran rather than came from the
+    worker's cache.
+    """
+
+    index: int
+    status: str
+    seconds: float = 0.0
+    worker: str = ""
+    errors: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    ran: list[str] = field(default_factory=list)
+    renderer: str = ""
+
+
+# ------------------------------------------------------------ worker side
+_GL_THREAD: ThreadPoolExecutor | None = None
+_GL_LOCK = threading.Lock()
+_EXECUTORS: "OrderedDict[str, object]" = OrderedDict()
+
+
+def _gl_thread() -> ThreadPoolExecutor:
+    """The one thread of this process that owns its GL context and executors."""
+    global _GL_THREAD
+    with _GL_LOCK:
+        if _GL_THREAD is None:
+            _GL_THREAD = ThreadPoolExecutor(max_workers=1, thread_name_prefix="inkgraph-gl")
+        return _GL_THREAD
+
+
+def _executor_for(path: str, graph):
+    from .executor import Executor
+
+    ex = _EXECUTORS.get(path)
+    if ex is None:
+        ex = Executor(graph)
+        _EXECUTORS[path] = ex
+        while len(_EXECUTORS) > _MAX_EXECUTORS:
+            _EXECUTORS.popitem(last=False)[1].release()
+    else:
+        ex.update(graph)
+        _EXECUTORS.move_to_end(path)
+    return ex
+
+
+def _drop_executor(path: str) -> None:
+    ex = _EXECUTORS.pop(path, None)
+    if ex is not None:
+        try:
+            ex.release()
+        except Exception:  # the context may be what broke; the entry is gone either way
+            pass
+
+
+def _worker_name() -> str:
+    try:
+        from distributed import get_worker
+
+        return get_worker().address
+    except (ImportError, ValueError):
+        return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def render_job(job: Job) -> JobResult:
+    """Render one job in this process (on the calling thread's GL runtime).
+
+    User errors come back as a ``"failed"`` result, never as an exception, so that
+    a cluster does not retry them or print tracebacks.
+    """
+    from . import __version__
+    from .executor import FrameRequest
+    from .graphfile import load_graph
+    from .imageio import write_image
+
+    t0 = time.perf_counter()
+    result = JobResult(job.index, "ok", worker=_worker_name())
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", InkgraphWarning)
+            if job.record.get("inkgraph") != __version__:
+                raise DataError(f"this worker has inkgraph {__version__}, the batch was planned with {job.record.get('inkgraph')}")
+            graph = load_graph(job.graph)
+            if graph_digest(graph) != job.record["graph_sha256"]:
+                raise DataError(f"{job.graph}: the graph changed after the batch was checked; run the batch again")
+            for target, value in job.overrides:
+                graph.set_param(target, value)
+            ex = _executor_for(job.graph, graph)  # validates, data files included
+            before = ex.run_counts()
+            request = FrameRequest.make(graph, size=job.size, ssaa=job.ssaa, dpi=job.dpi)
+            image = ex.render_array(request, job.output_port)
+            result.ran = [n for n, c in ex.run_counts().items() if c > before.get(n, 0)]
+            result.renderer = ex.runtime.renderer
+            Path(job.output).parent.mkdir(parents=True, exist_ok=True)
+            write_image(job.output, image, dpi=job.dpi, text={RECORD_KEY: json.dumps(job.record, sort_keys=True), "Software": f"inkgraph {__version__}"})
+        result.warnings = [str(w.message) for w in caught if issubclass(w.category, InkgraphWarning)]
+    except InkgraphError as e:
+        result.status = "failed"
+        result.errors = e.lines()
+    except Exception:
+        _drop_executor(job.graph)
+        result.status = "crashed"
+        result.errors = traceback.format_exc().rstrip().splitlines()
+    result.seconds = time.perf_counter() - t0
+    return result
+
+
+def _run_on_worker(job: Job) -> JobResult:
+    """The dask task: hand the job to this worker's GL thread and wait for it."""
+    result = _gl_thread().submit(render_job, job).result()
+    result.worker = _worker_name()  # the dask worker's address (the GL thread is not one of dask's)
+    return result
+
+
+def _pin_device(slots: dict, dask_worker=None) -> str:
+    """Run on each worker before its first job: pick its EGL device (``client.run``)."""
+    from .gpu import runtime as rt_mod
+    from .gpu.devices import device_for_slot
+
+    if os.environ.get("INKGRAPH_EGL_DEVICE", "") != "":
+        return f"EGL device {os.environ['INKGRAPH_EGL_DEVICE']} (INKGRAPH_EGL_DEVICE)"
+    if rt_mod._RUNTIMES:  # a context exists already (a reused cluster): it stays where it is
+        return "context already made"
+    addr = dask_worker.address if dask_worker is not None else ""
+    dev = device_for_slot(int(slots.get(addr, 0)))
+    if dev is None:
+        return "default EGL device (no GPU found)"
+    os.environ["INKGRAPH_EGL_DEVICE"] = str(dev.index)
+    return str(dev)
+
+
+# ------------------------------------------------------------ client side
+def default_workers() -> int:
+    """One local worker per GPU; without a GPU, half the cores (llvmpipe is itself
+    multi-threaded, so a worker per core would oversubscribe)."""
+    from .gpu.devices import gpu_devices
+
+    gpus = len(gpu_devices())
+    return gpus if gpus else max(1, (os.cpu_count() or 1) // 2)
+
+
+def _quiet_dask() -> None:
+    for name in ("distributed", "distributed.client", "distributed.scheduler", "distributed.worker", "distributed.nanny", "tornado"):
+        logging.getLogger(name).setLevel(logging.ERROR)
+
+
+@contextmanager
+def _open_client(workers: int | None, scheduler: str | None, n_jobs: int) -> Iterator[tuple[object, str]]:
+    import dask
+    from dask.distributed import Client, LocalCluster
+
+    _quiet_dask()
+    if scheduler:
+        if "://" not in scheduler:
+            raise ParamError(f"--scheduler {scheduler!r}: expected an address such as tcp://HOST:PORT")
+        try:
+            client = Client(scheduler, timeout=_CONNECT_TIMEOUT_S, set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as e:
+            raise ParamError(f"--scheduler {scheduler!r}: no scheduler answered within {_CONNECT_TIMEOUT_S} s ({e})") from None
+        try:
+            try:
+                client.wait_for_workers(1, timeout=_WORKER_TIMEOUT_S)
+            except TimeoutError:
+                raise ParamError(f"--scheduler {scheduler!r}: the cluster has no workers (waited {_WORKER_TIMEOUT_S} s)") from None
+            n = len(client.scheduler_info()["workers"])
+            yield client, f"the cluster at {scheduler} ({n} worker{'s' * (n != 1)})"
+        finally:
+            client.close()
+        return
+    n = workers if workers is not None else default_workers()
+    if n < 1:
+        raise ParamError(f"--workers {n}: must be at least 1")
+    n = min(n, max(n_jobs, 1))
+    env = {}
+    from .gpu.devices import gpu_devices
+
+    if not gpu_devices() and "LP_NUM_THREADS" not in os.environ:
+        # llvmpipe starts a thread per core in every process; share the cores out
+        env["LP_NUM_THREADS"] = str(max(1, (os.cpu_count() or 1) // n))
+    with dask.config.set({"distributed.worker.multiprocessing-method": "spawn"}):
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+            env=env,
+        )
+    try:
+        client = Client(cluster, set_as_default=False)
+        try:
+            yield client, f"a local cluster of {n} worker{'s' * (n != 1)}"
+        finally:
+            client.close()
+    finally:
+        cluster.close()
+
+
+def _assign_devices(client) -> dict[str, str]:
+    by_host: dict[str, list[str]] = defaultdict(list)
+    for addr, info in client.scheduler_info()["workers"].items():
+        by_host[info.get("host", "")].append(addr)
+    slots = {a: i for addrs in by_host.values() for i, a in enumerate(sorted(addrs))}
+    return client.run(_pin_device, slots)
+
+
+@dataclass
+class BatchReport:
+    """The outcome of a batch: one :class:`JobResult` per job, and timing.
+
+    ``seconds`` is the whole run; ``startup_seconds`` the part spent starting or
+    reaching the cluster; ``render_seconds`` from submitting the jobs to the last
+    result.
+    """
+
+    jobs: list[Job]
+    results: dict[int, JobResult]
+    seconds: float = 0.0
+    startup_seconds: float = 0.0
+    render_seconds: float = 0.0
+    where: str = ""
+    devices: dict[str, str] = field(default_factory=dict)
+    log: str | None = None
+
+    def count(self, status: str) -> int:
+        return sum(1 for r in self.results.values() if r.status == status)
+
+    @property
+    def exit_status(self) -> int:
+        """0 when every job succeeded (or was up to date), 2 when some failed on a
+        user error, 1 when some crashed (a bug)."""
+        if self.count("crashed"):
+            return 1
+        return 2 if self.count("failed") else 0
+
+    @property
+    def jobs_per_second(self) -> float:
+        """Rendered jobs per second once the cluster was up."""
+        return self.count("ok") / self.render_seconds if self.render_seconds > 0 else 0.0
+
+    def summary(self) -> str:
+        done = self.count("ok")
+        rate = f" ({self.startup_seconds:.1f} s to start; {self.jobs_per_second:.2f} jobs/s after)" if done else ""
+        where = f" on {self.where}" if self.where else ""
+        parts = [f"{done} rendered", f"{self.count('skipped')} skipped (up to date)", f"{self.count('failed')} failed"]
+        if self.count("crashed"):
+            parts.append(f"{self.count('crashed')} crashed")
+        text = f"{len(self.jobs)} jobs: {', '.join(parts)} in {self.seconds:.1f} s{where}{rate}"
+        return text + (f"; log: {self.log}" if self.log else "")
+
+
+class _Log:
+    def __init__(self, path: str | None, header: str):
+        self.path = path
+        self._f: TextIO | None = None
+        if path:
+            try:
+                self._f = open(path, "w", encoding="utf-8")
+            except OSError as e:
+                raise DataError(f"log {path!r}: cannot write: {e.strerror}") from None
+            self.write(f"# {header}")
+
+    def write(self, line: str) -> None:
+        if self._f:
+            self._f.write(line + "\n")
+            self._f.flush()
+
+    def entry(self, job: Job, r: JobResult) -> None:
+        stamp = time.strftime("%Y-%m-%d %H:%M:%S")
+        if r.status == "skipped":
+            self.write(f"{stamp} skipped {job.name}: up to date")
+            return
+        head = f"{stamp} {r.status:<7} {job.name} {r.seconds:.2f} s on {r.worker}"
+        if r.status == "ok":
+            self.write(f"{head} ran {','.join(r.ran) or 'nothing'}")
+        else:
+            self.write(head)
+        for w in r.warnings:
+            self.write(f"    warning: {w}")
+        for e in r.errors:
+            self.write(f"    error: {e}" if r.status == "failed" else f"    {e}")
+
+    def close(self) -> None:
+        if self._f:
+            self._f.close()
+
+
+def run_jobs(
+    jobs: list[Job],
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    force: bool = False,
+    log: str | None = None,
+    quiet: bool = False,
+    title: str = "batch",
+    stdout: TextIO | None = None,
+    stderr: TextIO | None = None,
+) -> BatchReport:
+    """Run checked jobs on a local or remote dask cluster.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Size of the local cluster (default `default_workers`); ignored with ``scheduler``.
+    scheduler : str, optional
+        ``tcp://HOST:PORT`` of a running dask scheduler; its workers must see the same
+        files (graphs, data, outputs) at the same paths.
+    force : bool
+        Render jobs whose output is up to date too.
+    log : str, optional
+        File that gets one line per job (and the ``error:`` lines of failures).
+
+    Returns
+    -------
+    BatchReport
+        Its ``exit_status`` is what the command exits with; ``summary()`` the line
+        the command prints at the end.
+    """
+    from . import __version__
+
+    out = stdout or sys.stdout
+    err = stderr or sys.stderr
+    t0 = time.perf_counter()
+    by_index = {j.index: j for j in jobs}
+    results: dict[int, JobResult] = {}
+    todo = []
+    for j in jobs:
+        if not force and is_up_to_date(j):
+            results[j.index] = JobResult(j.index, "skipped")
+        else:
+            todo.append(j)
+    report = BatchReport(jobs, results, log=log)
+    logger = _Log(log, f"inkgraph {__version__} {title}, {time.strftime('%Y-%m-%d %H:%M:%S')}, {len(jobs)} jobs")
+    try:
+        for j in jobs:
+            if j.index in results:
+                logger.entry(j, results[j.index])
+        if todo:
+            _run_todo(todo, by_index, results, report, logger, workers, scheduler, quiet, out, err)
+        report.seconds = time.perf_counter() - t0
+        logger.write(f"# {report.summary()}")
+    finally:
+        logger.close()
+    return report
+
+
+def _run_todo(todo, by_index, results, report, logger, workers, scheduler, quiet, out, err) -> None:
+    from tqdm import tqdm
+
+    # Jobs of one graph and one set of view-independent overrides next to each
+    # other, so that a worker's cached iso-surface serves as many of them as it can.
+    order = sorted(todo, key=lambda j: (j.graph, repr([o for o in j.overrides if not o[0].startswith("view.")]), j.index))
+    tty = not quiet and hasattr(err, "isatty") and err.isatty()
+    t0 = time.perf_counter()
+    with _open_client(workers, scheduler, len(todo)) as (client, where):
+        from dask.distributed import as_completed
+
+        report.where = where
+        report.devices = _assign_devices(client)
+        t1 = time.perf_counter()
+        report.startup_seconds = t1 - t0
+        futures = {client.submit(_run_on_worker, j, key=f"inkgraph-job-{j.index}-{j.record['key'][:12]}", pure=False, retries=0): j for j in order}
+        bar = tqdm(total=len(todo), unit="job", desc="rendering", file=err, disable=not tty)
+        say = (lambda line: bar.write(line, file=err)) if tty else (lambda line: print(line, file=err))
+        try:
+            for n, fut in enumerate(as_completed(list(futures), loop=client.loop), 1):
+                job = futures[fut]
+                try:
+                    r = fut.result()
+                except Exception as e:  # the worker died (KilledWorker) or the cluster went away
+                    r = JobResult(job.index, "crashed", errors=[f"{type(e).__name__}: {e}"])
+                results[job.index] = r
+                logger.entry(job, r)
+                for w in r.warnings:
+                    say(f"warning: {job.name}: {w}")
+                if r.status == "failed":
+                    for e in r.errors:
+                        say(f"error: {job.name}: {e}")
+                elif r.status == "crashed":
+                    say(f"error: {job.name} crashed (a bug in inkgraph; the traceback is in the log): {r.errors[-1] if r.errors else ''}")
+                bar.update(1)
+                bar.set_postfix(failed=sum(1 for x in results.values() if x.status in ("failed", "crashed")), refresh=False)
+                if not tty and not quiet:
+                    print(f"[{n}/{len(todo)}] {r.status:<7} {job.display} ({r.seconds:.2f} s)", file=out)
+        except KeyboardInterrupt:
+            for fut in futures:
+                fut.cancel()
+            raise
+        finally:
+            report.render_seconds = time.perf_counter() - t1
+            bar.close()
+
+
+def log_path_for(manifest: str | Path) -> str:
+    """Where a batch's log goes by default: beside the manifest, ``NAME.log``."""
+    p = Path(manifest)
+    return str(p.with_name(p.stem + ".log"))
+
+
+def run_batch(
+    manifest: str | Path,
+    *,
+    graph: str | Path | None = None,
+    log: str | None = None,
+    **kwargs,
+) -> BatchReport:
+    """Check a manifest file and run it (see `run_jobs` for the other options).
+
+    Raises
+    ------
+    GraphError
+        Before anything runs, with every bad row named.
+    """
+    jobs = check_manifest(manifest, graph=graph)
+    log = log or log_path_for(manifest)
+    from .fileio import check_writable
+
+    check_writable(Path(log))
+    report = run_jobs(jobs, log=log, title=f"batch of {manifest}", **kwargs)
+    if not kwargs.get("quiet"):
+        print(report.summary(), file=kwargs.get("stdout") or sys.stdout)
+    return report

@@ -1,0 +1,453 @@
+"""Batch rendering and animations on dask.distributed: local workers, an external
+cluster on loopback, resuming, per-job failures, rejected manifests, GIF/MP4.
+
+Every test renders tiny frames (64x64) of GRAPH with cheap overrides.  GRAPH is the
+hatched brain until the fibers issue's fig01 preset lands; switch it there.
+"""
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+from scipy.ndimage import binary_dilation
+
+from inkgraph.cli import main
+from inkgraph.executor import Executor, FrameRequest
+from inkgraph.graphfile import load_graph
+from inkgraph.manifest import RECORD_KEY, check_manifest, manifest_schema
+from inkgraph.resources import presets_root
+
+REPO = Path(__file__).resolve().parent.parent
+GRAPH = presets_root() / "hatched_brain.json"  # -> fig01.json once the fibers preset exists
+CHEAP = {"iso.step": 2, "ssao.samples": 8}  # coarser marching cubes: 64x64 frames don't show it
+SIZE = "64x64"
+VIEWS = [{"view.azimuth": a, "view.elevation": e} for a, e in ((0, 0), (60, 0), (120, 10), (180, 0), (240, -10), (300, 20))]
+STYLES = {"fine": {}, "bold": {"hatch.spacing": 10.0, "hatch.width": 2.0, "hatch.directions": [[0, 0, 1]]}}
+
+
+def cli(*args) -> tuple[int, str, str]:
+    """Run the `inkgraph` command in this process; (status, stdout, stderr)."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main([str(a) for a in args])
+    return code, out.getvalue(), err.getvalue()
+
+
+def write_manifest(folder: Path, jobs: list[dict], graph: Path = GRAPH, name: str = "manifest.json") -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    doc = {
+        "format_version": 1,
+        "defaults": {"graph": os.path.relpath(graph, folder), "size": SIZE, "ssaa": 1, "set": CHEAP},
+        "jobs": jobs,
+    }
+    path = folder / name
+    path.write_text(json.dumps(doc, indent=2))
+    return path
+
+
+def twelve_jobs() -> list[dict]:
+    return [
+        {"output": f"figs/{style}_{i}.png", "set": {**view, **over}}
+        for style, over in STYLES.items()
+        for i, view in enumerate(VIEWS)
+    ]
+
+
+def reference(overrides: dict, size=(64, 64), graph: Path = GRAPH) -> np.ndarray:
+    """The same render in this process: what each batch output must equal."""
+    g = load_graph(graph)
+    for target, value in {**CHEAP, **overrides}.items():
+        g.set_param(target, value)
+    ex = Executor(g)
+    try:
+        return ex.render_array(FrameRequest.make(g, size=size, ssaa=1))
+    finally:
+        ex.release()
+
+
+def pixels(path: Path) -> np.ndarray:
+    return np.asarray(Image.open(path).convert("RGBA"))
+
+
+def log_lines(path: Path) -> list[str]:
+    return [l for l in path.read_text().splitlines() if not l.startswith("#")]
+
+
+# ---------------------------------------------------------------- local cluster
+@pytest.fixture(scope="module")
+def rendered(tmp_path_factory):
+    """The 12-job manifest (6 views x 2 styles), rendered once over 2 local workers."""
+    folder = tmp_path_factory.mktemp("batch")
+    manifest = write_manifest(folder, twelve_jobs())
+    code, out, err = cli("batch", manifest, "--workers", "2")
+    return manifest, code, out, err
+
+
+def test_twelve_jobs_over_two_local_workers(rendered, gl):
+    manifest, code, out, err = rendered
+    assert code == 0, err
+    assert err == ""
+    assert out.splitlines()[-1].startswith("12 jobs: 12 rendered, 0 skipped (up to date), 0 failed in ")
+    assert "on a local cluster of 2 workers" in out
+    jobs = twelve_jobs()
+    for job in jobs:
+        path = manifest.parent / job["output"]
+        img = pixels(path)
+        assert img.shape == (64, 64, 4)
+        np.testing.assert_array_equal(img, reference(job["set"]), err_msg=job["output"])
+        ink = img[..., 0] < 128
+        assert 0.02 < ink.mean() < 0.5, job["output"]  # hatching on the brain, paper around it
+        assert (img[0] == 255).all() and (img[-1] == 255).all()
+        record = json.loads(Image.open(path).info[RECORD_KEY])
+        assert record["inkgraph"] == "0.1.0" and record["frame"]["size"] == [64, 64]
+        assert dict(map(tuple, record["overrides"])) == {**CHEAP, **job["set"]}
+    # the styles differ, and so do the views
+    a, b = pixels(manifest.parent / "figs/fine_0.png"), pixels(manifest.parent / "figs/bold_0.png")
+    assert (a != b).any(axis=-1).mean() > 0.02
+    assert (pixels(manifest.parent / "figs/fine_1.png") != a).any(axis=-1).mean() > 0.02
+    # one log line per job, beside the manifest; the iso-surface is shared per worker
+    lines = log_lines(manifest.with_suffix(".log"))
+    assert len(lines) == 12 and all(" ok " in l for l in lines)
+    workers = {l.split(" on ")[1].split(" ran ")[0] for l in lines}
+    assert len(workers) <= 2
+    iso_runs = sum("iso" in l.split(" ran ")[1].split(",") for l in lines)
+    assert 1 <= iso_runs <= len(workers)
+
+
+def test_second_run_skips_all_then_force_redoes(rendered):
+    manifest, code, _, _ = rendered
+    assert code == 0
+    outputs = [manifest.parent / j["output"] for j in twelve_jobs()]
+    stamps = [p.stat().st_mtime_ns for p in outputs]
+    before = [pixels(p) for p in outputs]
+    code, out, err = cli("batch", manifest, "--workers", "2")
+    assert code == 0, err
+    assert out == f"12 jobs: 0 rendered, 12 skipped (up to date), 0 failed in {out.split(' in ')[1].split(' s')[0]} s; log: {manifest.with_suffix('.log')}\n"
+    assert [p.stat().st_mtime_ns for p in outputs] == stamps
+    assert all("skipped" in l for l in log_lines(manifest.with_suffix(".log")))
+
+    code, out, err = cli("batch", manifest, "--workers", "2", "--force")
+    assert code == 0, err
+    assert "12 jobs: 12 rendered, 0 skipped" in out
+    assert all(p.stat().st_mtime_ns != s for p, s in zip(outputs, stamps))
+    for p, old in zip(outputs, before):
+        np.testing.assert_array_equal(pixels(p), old)
+
+    # a changed override re-renders exactly that job
+    doc = json.loads(manifest.read_text())
+    doc["jobs"][4]["set"]["hatch.spacing"] = 5.0
+    manifest.write_text(json.dumps(doc))
+    stamps = [p.stat().st_mtime_ns for p in outputs]
+    code, out, err = cli("batch", manifest, "--workers", "2")
+    assert code == 0, err
+    assert "12 jobs: 1 rendered, 11 skipped" in out
+    assert [p.stat().st_mtime_ns != s for p, s in zip(outputs, stamps)] == [i == 4 for i in range(12)]
+
+
+def test_bad_rows_reject_the_manifest_before_anything_runs(tmp_path):
+    jobs = twelve_jobs()
+    jobs[2]["set"]["hatc.spacing"] = 9  # no such node
+    jobs[6]["output"] = "figs/bold_0.jpg"  # not an image type inkgraph writes
+    jobs[7]["ssaa"] = 12
+    jobs[9]["output"] = jobs[10]["output"]
+    manifest = write_manifest(tmp_path, jobs)
+    code, out, err = cli("batch", manifest, "--workers", "2")
+    assert code == 2
+    assert out == ""
+    m = str(manifest)
+    assert err.splitlines() == [
+        f"error: {m}: job 8: ssaa = 12: Input should be less than or equal to 8",
+        f"error: {m}: job 3 (figs/fine_2.png): set 'hatc.spacing': no node 'hatc' (did you mean 'hatch'?)",
+        f"error: {m}: job 7 (figs/bold_0.jpg): output '{tmp_path}/figs/bold_0.jpg': unsupported image extension '.jpg' (use .png, .tif or .tiff)",
+        f"error: {m}: job 11 (figs/bold_4.png): writes '{tmp_path}/figs/bold_4.png', as job 10 does",
+    ]
+    assert not (tmp_path / "figs").exists()
+    assert not manifest.with_suffix(".log").exists()
+
+
+def test_csv_manifest_rows_and_a_bad_row(tmp_path):
+    graph = os.path.relpath(GRAPH, tmp_path)
+    (tmp_path / "jobs.csv").write_text(
+        "graph,output,size,view.azimuth,set\n"
+        f"{graph},a.png,64x64,30,iso.step=2\n"
+        f"{graph},b.png,64x64,sideways,iso.step=2;hatch.spacing=9\n"
+        f"{graph},c.png,64x0,90,iso.step=2\n"
+    )
+    code, out, err = cli("batch", tmp_path / "jobs.csv")
+    assert code == 2
+    m = tmp_path / "jobs.csv"
+    assert err.splitlines() == [
+        f"error: {m}: row 3 (line 4): size = '64x0': expected 'WIDTHxHEIGHT' in pixels of at least 1, such as '935x888'",
+        f"error: {m}: row 2 (line 3) (b.png): set 'view.azimuth' = 'sideways': Input should be a valid number, unable to parse string as a number",
+    ]
+    assert not any(tmp_path.glob("*.png"))
+
+
+def test_csv_manifest_plans_its_rows(tmp_path):
+    (tmp_path / "jobs.csv").write_text("output,view.azimuth,hatch.spacing,set\nout/a.png,30,,iso.step=2\nout/b.tif,,9.5,\n")
+    jobs = check_manifest(tmp_path / "jobs.csv", graph=GRAPH)
+    assert [j.label for j in jobs] == ["row 1 (line 2)", "row 2 (line 3)"]
+    assert [j.output for j in jobs] == [str(tmp_path / "out/a.png"), str(tmp_path / "out/b.tif")]
+    assert [dict(j.overrides) for j in jobs] == [{"view.azimuth": 30, "iso.step": 2}, {"hatch.spacing": 9.5}]
+    assert jobs[0].graph == str(GRAPH.resolve()) and jobs[0].size == (935, 888) and jobs[0].ssaa == 2
+
+
+def test_data_paths_in_overrides_resolve_against_the_manifest(tmp_path):
+    (tmp_path / "sub").mkdir()
+    m = write_manifest(tmp_path / "sub", [{"output": "a.png", "set": {"t1.path": "scans/s01_t1.nii.gz"}}, {"output": "b.png", "set": {"t1.path": "builtin:icbm152_2009a/t1.nii.gz"}}])
+    jobs = check_manifest(m)
+    assert dict(jobs[0].overrides)["t1.path"] == str(tmp_path / "sub/scans/s01_t1.nii.gz")
+    assert dict(jobs[1].overrides)["t1.path"] == "builtin:icbm152_2009a/t1.nii.gz"
+
+
+def test_example_manifest_matches_the_schema_and_plans():
+    jsonschema = pytest.importorskip("jsonschema")
+    example = REPO / "docs/examples/batch_manifest.json"
+    doc = json.loads(example.read_text())
+    jsonschema.validate(doc, manifest_schema())
+    jobs = check_manifest(example)
+    assert len(jobs) >= 6
+    assert all(Path(j.output).parent.is_relative_to(example.parent) for j in jobs)
+    assert {Path(j.graph).name for j in jobs} == {"hatched_brain.json"}  # fig01.json once it exists
+    styles = {json.dumps([o for o in j.overrides if o[0].startswith("hatch.")]) for j in jobs}
+    assert len(styles) == 2
+    code, out, _ = cli("schema", "--manifest")
+    assert code == 0 and json.loads(out)["title"] == "inkgraph batch manifest"
+
+
+# ------------------------------------------------------- a cluster on loopback
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def dask_cluster(tmp_path_factory):
+    """`dask scheduler` and `dask worker` as separate processes, on 127.0.0.1 only."""
+    from dask.distributed import Client
+
+    folder = tmp_path_factory.mktemp("cluster")
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    logs = [open(folder / "scheduler.log", "w"), open(folder / "worker.log", "w")]
+    procs = [subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                              stdout=logs[0], stderr=subprocess.STDOUT, cwd=folder)]
+    try:
+        procs.append(subprocess.Popen(
+            [sys.executable, "-m", "dask", "worker", address, "--host", "127.0.0.1", "--no-nanny", "--nthreads", "1",
+             "--no-dashboard", "--local-directory", str(folder / "scratch"), "--name", "loopback-worker"],
+            stdout=logs[1], stderr=subprocess.STDOUT, cwd=folder))
+        client = Client(address, timeout=60)
+        client.wait_for_workers(1, timeout=60)
+        (worker,) = client.scheduler_info()["workers"]
+        client.close()
+        yield address, worker
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in reversed(procs):
+            try:
+                p.wait(timeout=5)  # dask sometimes lingers in its own shutdown
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        for f in logs:
+            f.close()
+
+
+def test_batch_through_an_external_scheduler(dask_cluster, tmp_path, gl):
+    address, worker = dask_cluster
+    assert worker.startswith("tcp://127.0.0.1:")
+    jobs = twelve_jobs()[::3]
+    manifest = write_manifest(tmp_path, jobs)
+    code, out, err = cli("batch", manifest, "--scheduler", address)
+    assert code == 0, err
+    assert f"4 jobs: 4 rendered, 0 skipped (up to date), 0 failed in " in out
+    assert f"on the cluster at {address} (1 worker)" in out
+    for job in jobs:
+        np.testing.assert_array_equal(pixels(tmp_path / job["output"]), reference(job["set"]))
+    lines = log_lines(manifest.with_suffix(".log"))
+    assert len(lines) == 4 and all(f" on {worker} ran " in l for l in lines)
+    assert sum("iso" in l.split(" ran ")[1].split(",") for l in lines) <= 1  # one worker, one surface
+
+
+def test_a_missing_data_file_fails_its_job_alone(dask_cluster, tmp_path):
+    address, _ = dask_cluster
+    jobs = twelve_jobs()[:5]
+    jobs[2]["set"]["t1.path"] = "scans/missing_t1.nii.gz"
+    manifest = write_manifest(tmp_path, jobs)
+    code, out, err = cli("batch", manifest, "--scheduler", address)
+    assert code == 2
+    message = f"node 't1' (VolumeSource): {tmp_path}/scans/missing_t1.nii.gz: no such file"
+    assert err.splitlines() == [f"error: job 3 (figs/fine_2.png): {message}"]
+    assert "5 jobs: 4 rendered, 0 skipped (up to date), 1 failed in " in out
+    assert [(tmp_path / j["output"]).exists() for j in jobs] == [True, True, False, True, True]
+    log = manifest.with_suffix(".log").read_text()
+    assert f"failed  job 3 (figs/fine_2.png)" in log and f"    error: {message}\n" in log
+    # the good jobs are done: a second run retries only the failed one
+    code, out, err = cli("batch", manifest, "--scheduler", address)
+    assert code == 2 and "5 jobs: 0 rendered, 4 skipped (up to date), 1 failed" in out
+
+
+def test_bad_scheduler_address_is_one_error(tmp_path):
+    manifest = write_manifest(tmp_path, twelve_jobs()[:1])
+    code, _, err = cli("batch", manifest, "--scheduler", "127.0.0.1:1")
+    assert code == 2
+    assert err == "error: --scheduler '127.0.0.1:1': expected an address such as tcp://HOST:PORT\n"
+
+
+# ------------------------------------------------------------------ animations
+ANIM = ["--size", SIZE, "--ssaa", "1"] + [a for k, v in CHEAP.items() for a in ("--set", f"{k}={v}")]
+
+
+def test_animate_turntable_gif(dask_cluster, tmp_path, gl):
+    address, _ = dask_cluster
+    out = tmp_path / "turn.gif"
+    code, stdout, err = cli("animate", GRAPH, "-o", out, "--frames", "6", "--turntable", "--fps", "10", "--scheduler", address, *ANIM)
+    assert code == 0, err
+    assert stdout.splitlines()[-1] == f"wrote {out} (6 frames, 64x64, 10 fps)"
+    assert not (tmp_path / ".turn.gif.frames").exists()
+    gif = Image.open(out)
+    assert gif.n_frames == 6 and gif.size == (64, 64)
+    assert gif.info["loop"] == 0 and gif.info["duration"] == 100
+    for i in range(6):
+        gif.seek(i)
+        frame = np.asarray(gif.convert("L"))
+        np.testing.assert_array_equal(frame, reference({"view.azimuth": 60.0 * i})[..., 0], err_msg=f"frame {i}")
+
+
+def test_animate_zoom_mp4(dask_cluster, tmp_path, gl):
+    ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    address, _ = dask_cluster
+    out = tmp_path / "zoom.mp4"
+    code, stdout, err = cli("animate", GRAPH, "-o", out, "--frames", "5", "--zoom", "1:2", "--scheduler", address, *ANIM)
+    assert code == 0, err
+    reader = ffmpeg.read_frames(str(out))
+    meta = next(reader)
+    assert tuple(meta["size"]) == (64, 64) and meta["fps"] == 12
+    frames = [np.frombuffer(f, np.uint8).reshape(64, 64, 3) for f in reader]
+    assert len(frames) == 5
+    for i, f in enumerate(frames):
+        ref = reference({"view.zoom": 1 + 0.25 * i})[..., :3].astype(float)
+        assert np.abs(f.astype(float) - ref).mean() < 12, f"frame {i}"  # H.264 at CRF 18 on line art
+    # zooming in inks more of the frame
+    assert (frames[4][..., 0] < 128).mean() > 1.5 * (frames[0][..., 0] < 128).mean()
+
+
+def _far(a: np.ndarray, b: np.ndarray) -> float:
+    """Share of ink pixels of either frame more than a pixel from the other's ink:
+    0 when the lines only slid (coherent), large when they jumped (flicker)."""
+    ia, ib = a < 128, b < 128
+    return float(((ib & ~binary_dilation(ia)).sum() + (ia & ~binary_dilation(ib)).sum()) / (ia.sum() + ib.sum()))
+
+
+def test_turntable_frames_are_coherent(dask_cluster, tmp_path, gl):
+    address, _ = dask_cluster
+    folder = tmp_path / "frames"
+    code, stdout, err = cli("animate", GRAPH, "-o", f"{folder}/", "--frames", "4", "--turntable", "4", "--scheduler", address, *ANIM)
+    assert code == 0, err
+    names = sorted(p.name for p in folder.glob("*.png"))
+    assert names == ["frame_0000.png", "frame_0001.png", "frame_0002.png", "frame_0003.png"]
+    frames = [pixels(folder / n)[..., 0] for n in names]  # azimuth 0, 1, 2, 3 degrees
+    for a, b in zip(frames, frames[1:]):
+        assert (a != b).mean() < 0.05  # a 1 degree step changes few pixels of the image
+        assert _far(a, b) < 0.15  # and those only beside lines that were there
+    # the measure does catch hatching that jumps: planes shifted by half a line spacing
+    assert _far(frames[0], reference({"hatch.offset": 12.0})[..., 0]) > 0.25
+    # a frames folder resumes: everything is up to date
+    code, stdout, err = cli("animate", GRAPH, "-o", f"{folder}/", "--frames", "4", "--turntable", "4", "--scheduler", address, *ANIM)
+    assert code == 0 and "4 jobs: 0 rendered, 4 skipped (up to date)" in stdout
+
+
+def test_a_sweep_that_moves_nothing_changes_nothing(dask_cluster, tmp_path):
+    address, _ = dask_cluster
+    folder = tmp_path / "sweep"
+    # the object id re-extracts the surface every frame, at the same place
+    code, _, err = cli("animate", GRAPH, "-o", f"{folder}/", "--frames", "4", "--sweep", "iso.object_id=1:4", "--scheduler", address, *ANIM)
+    assert code == 0, err
+    frames = [pixels(p) for p in sorted(folder.glob("*.png"))]
+    assert len(frames) == 4
+    for f in frames[1:]:
+        np.testing.assert_array_equal(f, frames[0])
+    records = [json.loads(Image.open(p).info[RECORD_KEY]) for p in sorted(folder.glob("*.png"))]
+    assert [dict(map(tuple, r["overrides"]))["iso.object_id"] for r in records] == [1, 2, 3, 4]
+
+
+@pytest.mark.parametrize(
+    "args,expected",
+    [
+        (["-o", "x.avi"], "error: -o 'x.avi': unsupported animation output '.avi' (use .gif, .mp4, or a folder ending in /)"),
+        (["-o", "x.gif", "--frames", "0"], "error: --frames 0: must be between 1 and 100000"),
+        (["-o", "x.gif", "--zoom", "2"], "error: --zoom '2': expected START:END, such as 1:2.5"),
+        (["-o", "x.gif", "--sweep", "hatch.offset"], "error: --sweep 'hatch.offset': expected NODE.PARAM=START:END"),
+        (["-o", "x.gif", "--sweep", "hatch.ofset=0:3"], "error: {graph}: frame 0 (x.gif/..): node 'hatch' (HatchLayer): unknown parameter 'ofset' (did you mean 'offset'?)"),
+    ],
+)
+def test_animate_option_errors(tmp_path, monkeypatch, args, expected):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = cli("animate", GRAPH, *args, *ANIM)
+    assert code == 2
+    assert err.splitlines()[0] == expected.format(graph=GRAPH).replace("x.gif/..", ".x.gif.frames/frame_0000.png")
+    assert not any(tmp_path.iterdir())
+
+
+def test_mp4_without_imageio_ffmpeg_is_one_clear_error(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # as if not installed
+    monkeypatch.chdir(tmp_path)
+    code, out, err = cli("animate", GRAPH, "-o", "turn.mp4", *ANIM)
+    assert code == 2
+    assert err == ("error: writing .mp4 needs the imageio-ffmpeg package (pip install 'inkgraph[video]'); "
+                   "write a .gif or a frames folder/ instead\n")
+    assert not any(tmp_path.iterdir())
+
+
+# ------------------------------------------------------------- the small parts
+def test_frame_overrides_of_each_motion():
+    from inkgraph.animate import frame_overrides, parse_sweep
+
+    turn = frame_overrides(4, 30.0, turntable=360.0)
+    assert [f["view.azimuth"] for f in turn] == [30.0, 120.0, 210.0, 300.0]  # the loop does not repeat frame 0
+    both = frame_overrides(3, 0.0, zoom=(1.0, 2.0, True), sweeps=[parse_sweep("iso.step=1:4"), parse_sweep("hatch.offset=0:-5.0")])
+    assert both == [
+        {"view.zoom": 1.0, "iso.step": 1, "hatch.offset": 0.0},
+        {"view.zoom": 1.5, "iso.step": 2, "hatch.offset": -2.5},  # iso.step 2.5 -> 2: a whole-number sweep stays whole
+        {"view.zoom": 2.0, "iso.step": 4, "hatch.offset": -5.0},
+    ]
+    assert frame_overrides(1, 0.0, zoom=(1.5, 3.0, False)) == [{"view.zoom": 1.5}]
+
+
+def test_workers_get_one_gpu_each_round_robin():
+    from inkgraph.gpu.devices import EGLDevice, device_for_slot, egl_devices, gpu_devices
+
+    devices = [EGLDevice(0, False, "/dev/dri/renderD128"), EGLDevice(1, False, "/dev/dri/renderD129"), EGLDevice(2, True)]
+    assert [device_for_slot(s, devices).index for s in range(5)] == [0, 1, 0, 1, 0]
+    assert device_for_slot(0, [EGLDevice(0, True)]) is None  # llvmpipe only: EGL's default
+    assert str(devices[1]) == "EGL device 1 (GPU /dev/dri/renderD129)"
+    # this machine: the list comes from EGL itself, without making a context
+    found = egl_devices()
+    assert all(isinstance(d, EGLDevice) for d in found)
+    assert [d.index for d in found] == list(range(len(found)))
+    assert gpu_devices(found) == [d for d in found if not d.software]
+
+
+def test_image_text_round_trips_in_png_and_tiff(tmp_path):
+    from inkgraph.imageio import read_image_text, write_image
+
+    img = np.full((8, 10, 4), 255, np.uint8)
+    for name in ("a.png", "a.tif"):
+        write_image(tmp_path / name, img, dpi=300, text={RECORD_KEY: '{"key": "abc"}'})
+        assert read_image_text(tmp_path / name)[RECORD_KEY] == '{"key": "abc"}'
+    (tmp_path / "junk.png").write_bytes(b"not a png")
+    assert read_image_text(tmp_path / "junk.png") == {} and read_image_text(tmp_path / "none.png") == {}
