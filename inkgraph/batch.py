@@ -409,6 +409,8 @@ def _run_todo(todo, by_index, results, report, logger, workers, scheduler, quiet
 
         report.where = where
         report.devices = _assign_devices(client)
+        for addr, device in sorted(report.devices.items()):
+            logger.write(f"# worker {addr}: {device}")
         t1 = time.perf_counter()
         report.startup_seconds = t1 - t0
         futures = {client.submit(_run_on_worker, j, key=f"inkgraph-job-{j.index}-{j.record['key'][:12]}", pure=False, retries=0): j for j in order}

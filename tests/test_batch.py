@@ -33,7 +33,7 @@ GRAPH = presets_root() / "hatched_brain.json"  # -> fig01.json once the fibers p
 CHEAP = {"iso.step": 2, "ssao.samples": 8}  # coarser marching cubes: 64x64 frames don't show it
 SIZE = "64x64"
 VIEWS = [{"view.azimuth": a, "view.elevation": e} for a, e in ((0, 0), (60, 0), (120, 10), (180, 0), (240, -10), (300, 20))]
-STYLES = {"fine": {}, "bold": {"hatch.spacing": 10.0, "hatch.width": 2.0, "hatch.directions": [[0, 0, 1]]}}
+STYLES = {"fine": {}, "bold": {"hatch.spacing": 9.0, "hatch.width": 2.0, "hatch.directions": [[0, 0, 1]], "hatch.lit": 0.95}}
 
 
 def cli(*args) -> tuple[int, str, str]:
@@ -117,8 +117,14 @@ def test_twelve_jobs_over_two_local_workers(rendered, gl):
     assert (a != b).any(axis=-1).mean() > 0.02
     assert (pixels(manifest.parent / "figs/fine_1.png") != a).any(axis=-1).mean() > 0.02
     # one log line per job, beside the manifest; the iso-surface is shared per worker
+    log = manifest.with_suffix(".log").read_text()
     lines = log_lines(manifest.with_suffix(".log"))
     assert len(lines) == 12 and all(" ok " in l for l in lines)
+    pinned = [l for l in log.splitlines() if l.startswith("# worker tcp://127.0.0.1:")]
+    assert len(pinned) == 2  # each worker's EGL device (none is a GPU on a llvmpipe machine)
+    from inkgraph.gpu.devices import gpu_devices
+    if not gpu_devices():
+        assert all(l.endswith(": default EGL device (no GPU found)") for l in pinned)
     workers = {l.split(" on ")[1].split(" ran ")[0] for l in lines}
     assert len(workers) <= 2
     iso_runs = sum("iso" in l.split(" ran ")[1].split(",") for l in lines)
