@@ -13,6 +13,7 @@ from .graphfile import graph_schema, load_graph, save_graph
 from .node import Input, Node, NodeParams, Output
 from .registry import NodeRegistry, default_registry
 from .view import View
+from .batch import run_batch
 
 __version__ = "0.1.0"
 
@@ -44,5 +45,6 @@ __all__ = [
     "ShaderError",
     "GPUError",
     "Problem",
+    "run_batch",
     "__version__",
 ]

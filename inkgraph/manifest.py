@@ -26,6 +26,7 @@ import csv
 import hashlib
 import io
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, Optional, Union
@@ -166,6 +167,16 @@ def _read_text(path: Path) -> str:
         raise DataError(f"{name}: not UTF-8 text (byte 0x{raw[e.start]:02x} at offset {e.start})") from None
 
 
+class _Missing:
+    """A CSV 'set' item without '=' (reported by `plan`)."""
+
+    def __repr__(self) -> str:
+        return "<no value>"
+
+
+_MISSING = _Missing()
+
+
 def _csv_document(text: str, name: str) -> tuple[dict, list[str]]:
     reader = csv.reader(io.StringIO(text))
     try:
@@ -197,8 +208,8 @@ def _csv_document(text: str, name: str) -> tuple[dict, list[str]]:
             if col == "set":
                 for item in cell.split(";"):
                     if item.strip():
-                        target, _, value = item.partition("=")
-                        sets[target.strip()] = _parse_value(value.strip()) if _ else _MISSING
+                        target, sep, value = item.partition("=")
+                        sets[target.strip()] = _parse_value(value.strip()) if sep else _MISSING
             elif "." in col:
                 sets[col] = _parse_value(cell)
             elif col in ("ssaa", "dpi"):
@@ -212,14 +223,6 @@ def _csv_document(text: str, name: str) -> tuple[dict, list[str]]:
     if not jobs:
         raise GraphError(Problem(name, "no jobs (the CSV has a header but no rows)"))
     return {"format_version": MANIFEST_VERSION, "jobs": jobs}, labels
-
-
-class _Missing:
-    def __repr__(self) -> str:
-        return "<no value>"
-
-
-_MISSING = _Missing()
 
 
 def _loc(loc: tuple) -> str:
@@ -384,8 +387,6 @@ def _check_output(path: Path) -> str | None:
         parent = parent.parent
     if not parent.is_dir():
         return f"output {str(path)!r}: {str(parent)!r} is a file, not a folder"
-    import os
-
     if not os.access(parent, os.W_OK):
         return f"output {str(path)!r}: folder {str(parent)!r} is not writable"
     return None

@@ -10,11 +10,9 @@ import contextlib
 import io
 import json
 import os
-import shutil
 import socket
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -280,7 +278,7 @@ def test_batch_through_an_external_scheduler(dask_cluster, tmp_path, gl):
     manifest = write_manifest(tmp_path, jobs)
     code, out, err = cli("batch", manifest, "--scheduler", address)
     assert code == 0, err
-    assert f"4 jobs: 4 rendered, 0 skipped (up to date), 0 failed in " in out
+    assert "4 jobs: 4 rendered, 0 skipped (up to date), 0 failed in " in out
     assert f"on the cluster at {address} (1 worker)" in out
     for job in jobs:
         np.testing.assert_array_equal(pixels(tmp_path / job["output"]), reference(job["set"]))
@@ -301,7 +299,7 @@ def test_a_missing_data_file_fails_its_job_alone(dask_cluster, tmp_path):
     assert "5 jobs: 4 rendered, 0 skipped (up to date), 1 failed in " in out
     assert [(tmp_path / j["output"]).exists() for j in jobs] == [True, True, False, True, True]
     log = manifest.with_suffix(".log").read_text()
-    assert f"failed  job 3 (figs/fine_2.png)" in log and f"    error: {message}\n" in log
+    assert "failed  job 3 (figs/fine_2.png)" in log and f"    error: {message}\n" in log
     # the good jobs are done: a second run retries only the failed one
     code, out, err = cli("batch", manifest, "--scheduler", address)
     assert code == 2 and "5 jobs: 0 rendered, 4 skipped (up to date), 1 failed" in out
