@@ -369,7 +369,15 @@ def test_turntable_frames_are_coherent(dask_cluster, tmp_path, gl):
         assert (a != b).mean() < 0.05  # a 1 degree step changes few pixels of the image
         assert _far(a, b) < 0.15  # and those only beside lines that were there
     # the measure does catch hatching that jumps: planes shifted by half a line spacing
-    assert _far(frames[0], reference({"hatch.offset": 12.0})[..., 0]) > 0.25
+    # (with octave adaptation lines lie every d/2, so half their spacing is d/4)
+    g = load_graph(GRAPH)
+    for target, value in CHEAP.items():
+        g.set_param(target, value)
+    ex = Executor(g)
+    d, blend = ex.node("hatch").spacing_mm(ex.prepare(FrameRequest.make(g, size=(64, 64), ssaa=1)))
+    ex.release()
+    shift = d / 4 if blend >= 0 else d / 2
+    assert _far(frames[0], reference({"hatch.offset": shift})[..., 0]) > 0.25
     # a frames folder resumes: everything is up to date
     code, stdout, err = cli("animate", GRAPH, "-o", f"{folder}/", "--frames", "4", "--turntable", "4", "--scheduler", address, *ANIM)
     assert code == 0 and "4 jobs: 0 rendered, 4 skipped (up to date)" in stdout
