@@ -1,4 +1,4 @@
-"""The ``inkgraph`` command: render, validate, nodes, schema, bench.
+"""The ``inkgraph`` command: render, validate, nodes, schema, bench, edit.
 
 User mistakes print one ``error:`` line each on stderr and exit with status 2,
 with no traceback and no output file; status 1 means a bug in inkgraph.
@@ -147,6 +147,25 @@ def _cmd_bench(args) -> int:
     return 0
 
 
+def _cmd_edit(args) -> int:
+    from .executor import parse_size
+
+    try:
+        size = parse_size(args.preview_size) if args.preview_size else None
+    except ParamError as e:
+        raise ParamError(str(e).replace("--size", "--preview-size", 1)) from None
+    if args.preview_ssaa is not None and not 1 <= args.preview_ssaa <= 8:
+        raise ParamError(f"--preview-ssaa {args.preview_ssaa}: must be between 1 and 8")
+    if args.graph is not None:
+        from .graphfile import load_graph
+
+        load_graph(args.graph)  # an unreadable file is one error line, before any window opens
+    from .editor.app import check_display, run_editor
+
+    check_display()
+    return run_editor(args.graph, preview_size=size, preview_ssaa=args.preview_ssaa or 2)
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _ArgumentParser(prog="inkgraph", allow_abbrev=False, description="Pen-and-ink illustration of brain fiber tracts, as a GPU node graph.")
     p.add_argument("--version", action="version", version=f"inkgraph {_version()}")
@@ -191,6 +210,12 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--json", action="store_true")
     frame_opts(b)
     b.set_defaults(func=_cmd_bench)
+
+    e = sub.add_parser("edit", help="open the node editor (a window) on a graph, or on a new one")
+    e.add_argument("graph", nargs="?", help="graph file to open (default: a new, untitled graph)")
+    e.add_argument("--preview-size", metavar="WxH", help="render previews at this size (default: fit the panel)")
+    e.add_argument("--preview-ssaa", type=int, metavar="N", help="supersampling of the previews (default 2; 1 is fastest)")
+    e.set_defaults(func=_cmd_edit)
     return p
 
 

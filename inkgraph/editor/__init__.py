@@ -1,0 +1,24 @@
+"""The node editor: ``inkgraph edit [GRAPH]``.
+
+Three layers, each tested on its own: :mod:`.model` (the graph being edited, undo,
+selection, validation, files; no window, no GL), :mod:`.render_thread` (a thread
+owning its GL context that renders previews through the executor's cache) and
+:mod:`.app` (the Dear PyGui window, a thin view over the other two).
+"""
+from __future__ import annotations
+
+from .model import Command, EditorModel, Recovery, auto_layout, recovery_dir
+
+__all__ = ["EditorModel", "Command", "Recovery", "auto_layout", "recovery_dir", "RenderThread", "run_editor"]
+
+
+def __getattr__(name):  # the render thread and the window load on first use
+    if name == "RenderThread":
+        from .render_thread import RenderThread
+
+        return RenderThread
+    if name == "run_editor":
+        from .app import run_editor
+
+        return run_editor
+    raise AttributeError(name)

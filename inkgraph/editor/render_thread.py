@@ -1,0 +1,382 @@
+"""The editor's render thread: it owns an OpenGL context and runs the executor.
+
+Dear PyGui draws with its own GLX context on the UI thread; an EGL context made
+current there breaks it (``BadAccess`` in ``X_GLXMakeCurrent`` under Xvfb and Mesa).
+So one thread creates its :class:`~inkgraph.gpu.runtime.GPURuntime` *inside itself*,
+keeps one :class:`~inkgraph.executor.Executor` (whose cache makes a hatching slider
+re-run only the hatching and what follows it), and hands finished RGBA arrays back.
+The UI thread never touches that context.
+
+Requests supersede each other: only the newest waiting request runs, and a render
+in flight stops before its next node when a newer request arrives.
+
+>>> rt = RenderThread()
+>>> serial = rt.submit(graph, size=(400, 300), outputs=["composite.image"])
+>>> result = rt.wait(serial)          # result.images["composite.image"]: (300, 400, 4) uint8
+>>> rt.close()
+"""
+from __future__ import annotations
+
+import threading
+import time
+import traceback
+from dataclasses import dataclass, field
+from typing import Any
+
+import networkx as nx
+import numpy as np
+
+from ..errors import GraphError, InkgraphError, Problem
+from ..executor import Executor, FrameRequest, downsample, to_image
+from ..graph import Graph, parse_endpoint
+from ..ports import GBufferData, MeshData, StreamlinesData, TextureData, VolumeData
+from ..registry import NodeRegistry, default_registry
+
+__all__ = ["RenderThread", "RenderResult", "summarize"]
+
+
+@dataclass
+class RenderResult:
+    """What one request produced.
+
+    Attributes
+    ----------
+    serial : int
+        The request's number (see :meth:`RenderThread.submit`).
+    images : dict
+        ``"NODE.PORT"`` to an ``(H, W, 4)`` uint8 RGBA array, top row first.
+    floats : dict
+        The same images as flat float32 RGBA in 0..1, ready for a Dear PyGui texture.
+    summaries : dict
+        ``"NODE.PORT"`` to a line describing a value that is not an image (a mesh...).
+    errors : dict
+        ``"NODE.PORT"`` to why it could not be rendered.
+    node_errors : dict
+        Node id to the messages of the problems or failures found on it.
+    run_counts : dict
+        Node id to how many times it ran for this request (0: taken from the cache).
+    seconds : float
+        From the start of this render to the images being ready.
+    superseded : int
+        Requests dropped for newer ones since the previous result.
+    """
+
+    serial: int
+    size: tuple[int, int]
+    ssaa: int
+    dpi: float
+    images: dict[str, np.ndarray] = field(default_factory=dict)
+    floats: dict[str, np.ndarray] = field(default_factory=dict)
+    summaries: dict[str, str] = field(default_factory=dict)
+    errors: dict[str, str] = field(default_factory=dict)
+    node_errors: dict[str, list[str]] = field(default_factory=dict)
+    run_counts: dict[str, int] = field(default_factory=dict)
+    seconds: float = 0.0
+    superseded: int = 0
+    submitted_at: float = 0.0
+    finished_at: float = 0.0
+
+
+@dataclass
+class _Request:
+    serial: int
+    graph: Graph
+    size: tuple[int, int]
+    ssaa: int
+    dpi: float
+    outputs: list[str]
+    submitted_at: float
+
+
+class _Superseded(Exception):
+    pass
+
+
+class _NodeFailure(Exception):
+    def __init__(self, node_id: str, error: BaseException):
+        super().__init__(str(error))
+        self.node_id = node_id
+        self.error = error
+
+
+class _EditorExecutor(Executor):
+    """The executor, stopping between nodes when a newer request waits, and naming
+    the node that failed."""
+
+    cancelled = staticmethod(lambda: False)
+
+    def _run(self, nid, *args, **kwargs):
+        if self.cancelled():
+            raise _Superseded()
+        try:
+            return super()._run(nid, *args, **kwargs)
+        except (_Superseded, _NodeFailure):
+            raise
+        except Exception as e:
+            raise _NodeFailure(nid, e) from e
+
+
+def summarize(value: Any) -> str:
+    """One line about a port value that is not an image."""
+    if isinstance(value, MeshData):
+        return f"Mesh: {value.n_triangles:,} triangles" + (" (empty)" if value.empty else "")
+    if isinstance(value, VolumeData):
+        shape = "x".join(str(s) for s in value.array.shape)
+        vox = np.sqrt((value.affine[:3, :3] ** 2).sum(0))
+        return f"Volume: {shape} voxels of {vox[0]:.2g}x{vox[1]:.2g}x{vox[2]:.2g} mm, values {float(value.array.min()):.4g}..{float(value.array.max()):.4g}"
+    if isinstance(value, StreamlinesData):
+        return f"Streamlines: {value.n_streamlines:,} streamlines, {len(value.points):,} points"
+    if isinstance(value, list):
+        return f"{len(value)} values"
+    return type(value).__name__
+
+
+def _needed(graph: Graph, node_id: str) -> set[str]:
+    g = graph.to_networkx()
+    return {node_id} | nx.ancestors(g, node_id)
+
+
+def _subgraph(graph: Graph, nodes: set[str]) -> Graph:
+    g = graph.copy()
+    g.nodes = {n: s for n, s in g.nodes.items() if n in nodes}
+    g.links = [l for l in g.links if l.src in nodes and l.dst in nodes]
+    g.output = None
+    return g
+
+
+def _problems_by_node(problems: list[Problem]) -> dict[str, list[str]]:
+    from .model import _LINK_RE, _NODE_RE
+
+    out: dict[str, list[str]] = {}
+    for p in problems:
+        m = _NODE_RE.match(p.where)
+        lm = _LINK_RE.match(p.where)
+        if m:
+            out.setdefault(m.group(1), []).append(p.message)
+        elif lm:
+            out.setdefault(lm.group(2), []).append(f"{p.where}: {p.message}")
+    return out
+
+
+class RenderThread:
+    """A thread that renders graphs for the editor's previews.
+
+    Parameters
+    ----------
+    registry : NodeRegistry, optional
+    backend : str, optional
+        The GL backend of its runtime (default: EGL, or ``$INKGRAPH_GL_BACKEND``).
+    """
+
+    def __init__(self, registry: NodeRegistry | None = None, backend: str | None = None):
+        self.registry = registry or default_registry()
+        self._backend = backend
+        self._cond = threading.Condition()
+        self._pending: _Request | None = None
+        self._latest: RenderResult | None = None
+        self._results: dict[int, RenderResult] = {}
+        self._serial = 0
+        self._dropped = 0
+        self._stop = False
+        self._busy = False
+        self.startup_error: str | None = None
+        self._runs: dict[str, int] = {}
+        self._executor = None
+        self.renderer = ""
+        self._thread = threading.Thread(target=self._main, name="inkgraph-render", daemon=True)
+        self._ready = threading.Event()
+        self._thread.start()
+
+    # ------------------------------------------------------------ UI side
+    def submit(self, graph: Graph, size: tuple[int, int], outputs: list[str], ssaa: int = 1, dpi: float | None = None) -> int:
+        """Queue a render of ``outputs`` (``"NODE.PORT"``); returns its serial.
+
+        The graph is copied, so the caller may go on editing it.  A request still
+        waiting is dropped, and one in flight stops at its next node.
+        """
+        req_graph = graph.copy()
+        with self._cond:
+            self._serial += 1
+            if self._pending is not None:
+                self._dropped += 1
+            self._pending = _Request(self._serial, req_graph, (int(size[0]), int(size[1])), int(ssaa),
+                                     float(dpi if dpi is not None else graph.settings.dpi), [o for o in outputs if o],
+                                     time.perf_counter())
+            self._cond.notify_all()
+            return self._serial
+
+    def poll(self) -> RenderResult | None:
+        """The newest finished result not yet taken, without waiting."""
+        with self._cond:
+            r, self._latest = self._latest, None
+            return r
+
+    def wait(self, serial: int, timeout: float = 120.0) -> RenderResult:
+        """Block until the request ``serial`` (or a newer one) has finished.
+
+        Raises
+        ------
+        TimeoutError
+        """
+        deadline = time.monotonic() + timeout
+        with self._cond:
+            while True:
+                done = [s for s in self._results if s >= serial]
+                if done:
+                    return self._results[max(done)]
+                left = deadline - time.monotonic()
+                if left <= 0 or self._stop:
+                    raise TimeoutError(f"render {serial} did not finish within {timeout} s")
+                self._cond.wait(left)
+
+    @property
+    def busy(self) -> bool:
+        with self._cond:
+            return self._busy or self._pending is not None
+
+    def close(self, timeout: float = 30.0) -> None:
+        """Stop the thread after its current node and release its GL context."""
+        with self._cond:
+            self._stop = True
+            self._cond.notify_all()
+        self._thread.join(timeout)
+
+    def run_counts(self) -> dict[str, int]:
+        """Node id to how often it has run in this thread, superseded renders included."""
+        with self._cond:
+            return dict(self._runs)
+
+    # -------------------------------------------------------- thread side
+    def _count_runs(self, executor) -> None:
+        if executor is not None:
+            counts = executor.run_counts()
+            with self._cond:
+                self._runs = counts
+
+    def _newer_waiting(self) -> bool:
+        with self._cond:
+            return self._pending is not None or self._stop
+
+    def _main(self) -> None:
+        from ..gpu.runtime import GPURuntime
+
+        try:
+            runtime = GPURuntime(self._backend)  # made current on this thread only
+            self.renderer = runtime.renderer
+        except InkgraphError as e:
+            self.startup_error = str(e)
+            runtime = None
+        self._ready.set()
+        try:
+            while True:
+                with self._cond:
+                    while self._pending is None and not self._stop:
+                        self._cond.wait()
+                    if self._stop:
+                        return
+                    req, self._pending = self._pending, None
+                    self._busy = True
+                    dropped, self._dropped = self._dropped, 0
+                if runtime is None:
+                    result = RenderResult(req.serial, req.size, req.ssaa, req.dpi, superseded=dropped)
+                    result.errors = {o: self.startup_error or "no OpenGL" for o in req.outputs}
+                else:
+                    try:
+                        result = self._render(runtime, req)
+                    except _Superseded:
+                        self._count_runs(self._executor)
+                        with self._cond:
+                            self._busy = False
+                            self._dropped += dropped + 1
+                        continue
+                    result.superseded = dropped
+                    self._count_runs(self._executor)
+                with self._cond:
+                    self._busy = False
+                    self._latest = result
+                    self._results[result.serial] = result
+                    for s in [s for s in self._results if s < result.serial]:
+                        del self._results[s]
+                    self._cond.notify_all()
+        finally:
+            if self._executor is not None:
+                self._executor.release()
+            if runtime is not None:
+                runtime.release()
+
+    def _render(self, runtime, req: _Request) -> RenderResult:
+        executor = self._executor
+        t0 = time.perf_counter()
+        result = RenderResult(req.serial, req.size, req.ssaa, req.dpi, submitted_at=req.submitted_at)
+        graph = req.graph
+        # Each output renders from the part of the graph it needs, so a node added
+        # but not yet linked does not stop the figure (and a broken branch keeps
+        # the rest of the previews).
+        renderable: list[str] = []
+        needed: set[str] = set()
+        for out in req.outputs:
+            try:
+                nid, port = parse_endpoint(out)
+                if nid not in graph.nodes:
+                    raise GraphError(f"output {out!r}: no node {nid!r}")
+                sub = _needed(graph, nid)
+            except GraphError as e:
+                result.errors[out] = str(e)
+                continue
+            except nx.NetworkXError as e:
+                result.errors[out] = f"graph: {e}"
+                continue
+            problems = _subgraph(graph, sub).validate(self.registry, check_data=True)
+            if problems:
+                result.errors[out] = "; ".join(str(p) for p in problems)
+                for n, msgs in _problems_by_node(problems).items():
+                    result.node_errors.setdefault(n, [])
+                    result.node_errors[n] += [m for m in msgs if m not in result.node_errors[n]]
+                continue
+            renderable.append(out)
+            needed |= sub
+        if not renderable:
+            result.seconds = time.perf_counter() - t0
+            result.finished_at = time.perf_counter()
+            return result
+        sub = _subgraph(graph, needed)
+        try:
+            if executor is None:
+                executor = _EditorExecutor(sub, runtime=runtime, registry=self.registry)
+                executor.cancelled = self._newer_waiting
+                self._executor = executor
+            else:
+                executor.update(sub)
+        except InkgraphError as e:
+            for out in renderable:
+                result.errors[out] = str(e)
+            result.seconds = time.perf_counter() - t0
+            result.finished_at = time.perf_counter()
+            return result
+        before = executor.run_counts()
+        frame = FrameRequest(req.size, graph.view, req.ssaa, req.dpi)
+        for out in renderable:
+            try:
+                value = executor.render(frame, [out])[out]
+                if isinstance(value, (TextureData, GBufferData)):
+                    img = downsample(to_image(value, runtime, out), req.ssaa)
+                    result.images[out] = img
+                    result.floats[out] = (img.astype(np.float32) * np.float32(1 / 255.0)).ravel()
+                else:
+                    result.summaries[out] = summarize(value)
+            except _NodeFailure as f:
+                err = f.error
+                msg = str(err) if isinstance(err, InkgraphError) else f"internal error: {type(err).__name__}: {err}"
+                if not isinstance(err, InkgraphError):
+                    traceback.print_exception(type(err), err, err.__traceback__)
+                prefix = f"node {f.node_id!r}"
+                short = msg.split(": ", 1)[1] if msg.startswith(prefix) and ": " in msg else msg
+                result.node_errors.setdefault(f.node_id, []).append(short)
+                result.errors[out] = msg
+            except InkgraphError as e:
+                result.errors[out] = str(e)
+        after = executor.run_counts()
+        result.run_counts = {n: after.get(n, 0) - before.get(n, 0) for n in after}
+        result.seconds = time.perf_counter() - t0
+        result.finished_at = time.perf_counter()
+        return result

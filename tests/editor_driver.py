@@ -1,0 +1,136 @@
+"""Drives the real editor window through its own widgets' callbacks (run by
+tests/test_editor_e2e.py in a subprocess, with DISPLAY on a private Xvfb).
+
+usage: python editor_driver.py GRAPH OUT_DIR
+
+Opens GRAPH, drags HatchLayer 'hatch' spacing to 10 with its slider's callback,
+adds a HatchLayer from the palette, tries a refused link and makes a good one
+through the node editor's link callback, saves through the Save As dialog's
+callback, and writes into OUT_DIR: saved.json, preview.npy (the figure as
+shown), selected.npy (the new node's ink output as shown), screenshot.png and
+report.json (status messages, preview request, where the preview sits).
+"""
+from __future__ import annotations
+
+import inspect
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import dearpygui.dearpygui as dpg
+
+from inkgraph.editor.app import EditorApp
+
+
+def call(cb, sender, app_data=None, user_data=None):
+    """Call a callback as Dear PyGui does: with as many of its three arguments as it takes."""
+    params = inspect.signature(cb).parameters.values()
+    if any(p.kind == p.VAR_POSITIONAL for p in params):
+        n = 3
+    else:
+        n = len([p for p in params if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)])
+    return cb(*(sender, app_data, user_data)[:n])
+
+
+def fire(item, value=None):
+    """Do what Dear PyGui does when the user changes ``item``: set it, call its callback."""
+    if value is not None:
+        dpg.set_value(item, value)
+    app_data = dpg.get_value(item) if value is not None else None
+    call(dpg.get_item_callback(item), item, app_data, dpg.get_item_user_data(item))
+
+
+def main(graph: str, out_dir: str) -> int:
+    out = Path(out_dir)
+    app = EditorApp(graph, preview_size=(200, 150), preview_ssaa=1, recovery_root=out / "recovery", size=(1280, 800))
+    report: dict = {}
+    try:
+        app.wait_for_preview()
+        report["runs_first"] = app.renderer.run_counts()
+
+        # a slider drag on the hatching spacing: three steps, one undo step
+        tag, _ = app._widgets[("hatch", "spacing")]
+        for v in (8.0, 9.0, 10.0):
+            fire(tag, v)
+            app.step()
+        app.wait_for_preview()
+        report["runs_after_drag"] = app.renderer.run_counts()
+
+        # add a node from the palette
+        button = next(b for b, name, _, _ in app._palette_items if name == "HatchLayer")
+        fire(button)
+        app.step()
+        new_id = app._inspected
+        report["new_id"] = new_id
+
+        # a refused link (a Mesh into a GBuffer input), then the real one, dragged on the canvas
+        canvas_cb = dpg.get_item_callback("ig_canvas")
+        call(canvas_cb, "ig_canvas", (app._attrs[("iso", "mesh", "out")], app._attrs[(new_id, "gbuffer", "in")]))
+        app.step()
+        call(canvas_cb, "ig_canvas", (app._attrs[("gbuffer", "gbuffer", "out")], app._attrs[(new_id, "gbuffer", "in")]))
+        app.step()
+        result = app.wait_for_preview()
+        fig = app.model.graph.output
+        np.save(out / "preview.npy", result.images[fig])
+        sel = f"{new_id}.ink"
+        if sel in result.images:
+            np.save(out / "selected.npy", result.images[sel])
+        report.update(size=list(result.size), ssaa=result.ssaa, dpi=result.dpi, errors=result.errors,
+                      node_errors=result.node_errors, links_shown=len(app._links))
+
+        # save through the Save As dialog
+        dialog_cb = dpg.get_item_callback("ig_save_dialog")
+        call(dialog_cb, "ig_save_dialog", {"file_path_name": str(out / "saved.json")})
+        app.step()
+        report["dirty_after_save"] = app.model.dirty
+        report["title"] = dpg.get_viewport_title()
+
+        for _ in range(3):
+            app.step()
+        shot = app.screenshot(out / "screenshot.png")
+        report["screenshot_shape"] = list(shot.shape)
+        report["canvas_rect"] = list(app.canvas_rect())
+        report["figure_rect"] = [int(c) for c in dpg.get_item_rect_min("ig_fig_img")]
+        report["node_rects"] = {n: [int(c) for c in dpg.get_item_rect_min(t)] + [int(c) for c in dpg.get_item_rect_size(t)]
+                                for n, t in app._nodes.items()}
+        report["messages"] = app.messages
+
+        # delete the G-buffer node, whose output has three links, then undo (the
+        # view deletes links before nodes: Dear PyGui 2.3 can crash otherwise)
+        app.model.delete_nodes(["gbuffer"])
+        app.step()
+        report["after_delete"] = {"nodes": sorted(app._nodes), "links": len(app._links)}
+        call(dpg.get_item_callback("ig_menu_undo"), "ig_menu_undo")
+        app.step()
+        report["after_undo"] = {"nodes": sorted(app._nodes), "links": len(app._links),
+                                "dpg_links": len(dpg.get_item_children("ig_canvas", 0))}
+
+        # the quit guard: an unsaved edit, a close request, Cancel, then Discard
+        app.running = True
+        fire(app._widgets[("hatch", "lit")][0], 0.7)
+        app.step()
+        app.model.autosave()
+        recovery = app.model.recovery_path
+        report["recovery_written"] = recovery.exists()
+        app._on_close_request()
+        app.step()
+        report["guard_shown"] = bool(dpg.is_item_shown("ig_guard"))
+        report["guard_text"] = dpg.get_value("ig_guard_text")
+        fire("ig_guard_cancel")
+        app.step()
+        report["running_after_cancel"] = app.running
+        app._on_close_request()
+        fire("ig_guard_discard")
+        app.step()
+        report["running_after_discard"] = app.running
+        report["recovery_after_discard"] = recovery.exists()
+    finally:
+        (out / "report.json").write_text(json.dumps(report, indent=2))
+        app.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1], sys.argv[2]))

@@ -1,0 +1,162 @@
+"""The real editor window under a private Xvfb: open the hatched-brain preset, edit
+it through the editor's own widgets, save, and check the file, the preview and a
+screenshot."""
+from __future__ import annotations
+
+import json
+import os
+import select
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from inkgraph.resources import presets_root
+from inkgraph.view import View
+
+HERE = Path(__file__).resolve().parent
+pytest.importorskip("dearpygui")
+
+
+@pytest.fixture(scope="module")
+def display():
+    """A private X display (Xvfb picks a free number); DISPLAY is set only for the subprocess."""
+    exe = shutil.which("Xvfb")
+    if exe is None:
+        pytest.skip("Xvfb is not installed (scripts/install.sh installs it)")
+    r, w = os.pipe()
+    proc = subprocess.Popen([exe, "-displayfd", str(w), "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
+                            pass_fds=(w,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    os.close(w)
+    try:
+        ready, _, _ = select.select([r], [], [], 30)
+        assert ready, "Xvfb did not start"
+        number = os.read(r, 64).decode().strip()
+        yield f":{number}"
+    finally:
+        os.close(r)
+        proc.terminate()
+        proc.wait(10)
+
+
+@pytest.fixture(scope="module")
+def session(display, tmp_path_factory):
+    out = tmp_path_factory.mktemp("editor")
+    env = {**os.environ, "DISPLAY": display, "XDG_STATE_HOME": str(out / "state")}
+    preset = presets_root() / "hatched_brain.json"
+    p = subprocess.run([sys.executable, str(HERE / "editor_driver.py"), str(preset), str(out)],
+                       capture_output=True, text=True, env=env, cwd=out, timeout=300)
+    assert p.returncode == 0, p.stdout + p.stderr
+    report = json.loads((out / "report.json").read_text())
+    return out, report, json.loads(preset.read_text())
+
+
+def test_saved_graph_differs_by_exactly_the_edits(session):
+    out, report, original = session
+    saved = json.loads((out / "saved.json").read_text())
+    expected_nodes = json.loads(json.dumps(original["nodes"]))
+    next(n for n in expected_nodes if n["id"] == "hatch")["params"]["spacing"] = 10.0
+    assert saved["nodes"][:-1] == expected_nodes
+    new = saved["nodes"][-1]
+    assert (new["id"], new["type"], new["params"]) == ("hatch_layer", "HatchLayer", {})
+    assert list(new["editor"]) == ["pos"] and all(isinstance(c, int) for c in new["editor"]["pos"])
+    assert saved["links"] == original["links"] + [{"from": "gbuffer.gbuffer", "to": "hatch_layer.gbuffer"}]
+    assert View(**saved["view"]) == View(**original["view"])
+    for key in ("format_version", "title", "description", "output", "settings"):
+        assert saved[key] == original[key], key
+    assert report["dirty_after_save"] is False and report["title"] == "saved.json - inkgraph editor"
+
+
+def test_refused_link_was_shown_with_its_reason(session):
+    _, report, _ = session
+    assert ["error", "refused: link 'iso.mesh' -> 'hatch_layer.gbuffer': output type Mesh does not fit input "
+            "'gbuffer' of type GBuffer"] in report["messages"]
+    assert ["info", "linked gbuffer.gbuffer -> hatch_layer.gbuffer"] in report["messages"]
+
+
+def test_slider_drag_did_not_reextract_the_surface(session):
+    _, report, _ = session
+    first, drag = report["runs_first"], report["runs_after_drag"]
+    assert first == {"t1": 1, "iso": 1, "gbuffer": 1, "ssao": 1, "hatch": 1, "composite": 1}
+    for nid in ("t1", "iso", "gbuffer", "ssao"):
+        assert drag[nid] == 1, nid
+    assert drag["hatch"] == drag["composite"] > 1
+
+
+def test_render_of_the_saved_file_matches_the_preview(session):
+    out, report, _ = session
+    png = out / "cli.png"
+    w, h = report["size"]
+    p = subprocess.run([sys.executable, "-m", "inkgraph.cli", "render", str(out / "saved.json"), "-o", str(png),
+                        "--size", f"{w}x{h}", "--ssaa", str(report["ssaa"]), "--dpi", repr(report["dpi"])],
+                       capture_output=True, text=True, cwd=out)
+    assert p.returncode == 0, p.stderr
+    cli = np.asarray(Image.open(png).convert("RGB"))
+    preview = np.load(out / "preview.npy")[..., :3]
+    assert preview.shape == cli.shape == (150, 200, 3)
+    assert np.array_equal(preview, cli)
+    assert (preview < 128).any() and (preview == 255).mean() > 0.5  # ink on white paper
+
+
+def test_screenshot_shows_the_nodes_and_the_preview(session):
+    out, report, _ = session
+    shot = np.asarray(Image.open(out / "screenshot.png").convert("RGB")).astype(int)
+    assert shot.shape == (800, 1280, 3)
+    from inkgraph.editor.app import CATEGORY_COLOR
+
+    categories = {"t1": "Sources", "iso": "Geometry", "gbuffer": "Rendering", "ssao": "Shading", "hatch": "Stylisation",
+                  "composite": "Output", "hatch_layer": "Stylisation"}
+    cx, cy, cw, ch = report["canvas_rect"]
+    seen = 0
+    for nid, (x, y, w, h) in report["node_rects"].items():
+        if not (cx <= x and x + 14 < cx + cw and cy <= y and y + 14 < cy + ch):
+            continue  # beyond the canvas's visible part
+        title = shot[y + 4: y + 14, x + 4: x + 14].reshape(-1, 3)
+        assert np.abs(title - np.array(CATEGORY_COLOR[categories[nid]])).max(axis=1).min() < 40, nid
+        seen += 1
+    assert seen >= 4
+    fx, fy = report["figure_rect"]
+    shown = shot[fy: fy + 150, fx: fx + 200]
+    preview = np.load(out / "preview.npy")[..., :3].astype(int)
+    assert np.abs(shown - preview).mean() < 2.0
+    sel = np.load(out / "selected.npy")
+    assert (sel[..., 0] < 128).mean() > 0.01  # the new hatching node's own ink preview
+
+
+def test_deleting_a_node_with_several_links_and_undo(session):
+    _, report, _ = session
+    assert "gbuffer" not in report["after_delete"]["nodes"] and report["after_delete"]["links"] == 3
+    assert "gbuffer" in report["after_undo"]["nodes"]
+    assert report["after_undo"]["links"] == report["after_undo"]["dpg_links"] == 7
+
+
+def test_quit_guard_asks_before_losing_edits(session):
+    _, report, _ = session
+    assert report["recovery_written"] is True
+    assert report["guard_shown"] is True
+    assert report["guard_text"] == "saved.json has unsaved changes. Save them before quitting?"
+    assert report["running_after_cancel"] is True
+    assert report["running_after_discard"] is False
+    assert report["recovery_after_discard"] is False  # discarded on purpose: nothing to recover
+
+
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["edit", "missing.json"], "error: missing.json: no such file\n"),
+        (["edit", "--preview-size", "0x3"], "error: --preview-size '0x3': width and height must be at least 1 pixel\n"),
+        (["edit", "--preview-ssaa", "9"], "error: --preview-ssaa 9: must be between 1 and 8\n"),
+        (["edit"], "error: the editor needs a display: DISPLAY is not set (run it in a desktop session, or under xvfb-run)\n"),
+    ],
+)
+def test_edit_command_errors(tmp_path, monkeypatch, capsys, args, message):
+    from inkgraph.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("DISPLAY", "")
+    assert main(args) == 2
+    assert capsys.readouterr().err == message
