@@ -107,6 +107,59 @@ def main(graph: str, out_dir: str) -> int:
         report["after_undo"] = {"nodes": sorted(app._nodes), "links": len(app._links),
                                 "dpg_links": len(dpg.get_item_children("ig_canvas", 0))}
 
+        # real pointer input (XTEST): orbit by dragging the figure, zoom with the wheel,
+        # drag a hatching slider; each gesture is one undo step
+        try:
+            from inkgraph.editor.xinput import XPointer
+
+            pointer = XPointer()
+        except Exception as e:  # no libXtst: the callback-driven checks above still ran
+            report["pointer"] = f"unavailable: {e}"
+        else:
+            vx, vy = dpg.get_viewport_pos()
+
+            def at(item, fx=0.5, fy=0.5):
+                (x, y), (w, h) = dpg.get_item_rect_min(item), dpg.get_item_rect_size(item)
+                return vx + x + w * fx, vy + y + h * fy
+
+            def drag(start, end, button=1, steps=10):
+                pointer.move(*start)
+                app.step()
+                pointer.button(button, True)
+                app.step()
+                for i in range(1, steps + 1):
+                    pointer.move(start[0] + (end[0] - start[0]) * i / steps, start[1] + (end[1] - start[1]) * i / steps)
+                    app.step()
+                pointer.button(button, False)
+                for _ in range(3):
+                    app.step()
+
+            undo_before = len(app.model._undo)
+            x, y = at("ig_fig_img")
+            drag((x, y), (x + 50, y + 25))
+            v = app.model.graph.view
+            report["after_orbit"] = {"azimuth": v.azimuth, "elevation": v.elevation, "undo_label": app.model.undo_label,
+                                     "undo_steps": len(app.model._undo) - undo_before}
+            pointer.move(x, y)
+            app.step()
+            pointer.button(4, True)
+            pointer.button(4, False)
+            for _ in range(3):
+                app.step()
+            report["after_wheel"] = {"zoom": app.model.graph.view.zoom}
+            app.wait_for_preview()
+            runs = app.renderer.run_counts()
+            undo_before = len(app.model._undo)
+            slider = app._widgets[(new_id, "width")][0]
+            sx, sy = at(slider, 0.1)
+            drag((sx, sy), (sx + 60, sy))
+            app.wait_for_preview()
+            after = app.renderer.run_counts()
+            report["after_slider"] = {"width": app.model.graph.nodes[new_id].params.get("width"),
+                                      "undo_label": app.model.undo_label, "undo_steps": len(app.model._undo) - undo_before,
+                                      "reran": {n: after[n] - runs.get(n, 0) for n in after}}
+            pointer.close()
+
         # the quit guard: an unsaved edit, a close request, Cancel, then Discard
         app.running = True
         fire(app._widgets[("hatch", "lit")][0], 0.7)

@@ -160,3 +160,20 @@ def test_edit_command_errors(tmp_path, monkeypatch, capsys, args, message):
     monkeypatch.setenv("DISPLAY", "")
     assert main(args) == 2
     assert capsys.readouterr().err == message
+
+
+def test_real_pointer_orbits_zooms_and_drags_a_slider(session):
+    """Pointer events through XTEST, as a user's mouse: each gesture one undo step."""
+    _, report, _ = session
+    if str(report.get("pointer", "")).startswith("unavailable"):
+        pytest.skip(report["pointer"])
+    orbit = report["after_orbit"]
+    # 50 px right and 25 px down on the figure: 0.4 degrees a pixel
+    assert (orbit["azimuth"], orbit["elevation"]) == (-20.0, 10.0)
+    assert (orbit["undo_label"], orbit["undo_steps"]) == ("Change view", 1)
+    assert report["after_wheel"]["zoom"] == 1.375  # one wheel notch: x1.1
+    slider = report["after_slider"]
+    assert slider["undo_steps"] == 1 and slider["undo_label"] == f"Set hatch_layer.width = {slider['width']!r}"
+    assert slider["width"] > 1.25
+    assert slider["reran"]["hatch_layer"] >= 1
+    assert all(c == 0 for n, c in slider["reran"].items() if n != "hatch_layer"), slider["reran"]

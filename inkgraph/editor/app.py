@@ -49,10 +49,11 @@ CATEGORY_COLOR = {
     "Output": (120, 104, 36),
 }
 _ERROR_RED = (235, 90, 90)
+_WARN_AMBER = (235, 180, 80)
 _INFO_GRAY = (170, 170, 170)
 _OK_GREEN = (120, 200, 120)
-PALETTE_W = 240
-RIGHT_W = 460
+PALETTE_W = 200
+RIGHT_W = 440
 STATUS_H = 28
 NODE_W = 100  # widget width inside nodes (presets space nodes 220 px apart)
 LABEL_W = 76  # room for a parameter's name right of its widget
@@ -110,6 +111,8 @@ class EditorApp:
         self._link_of: dict[int, Link] = {}
         self._widgets: dict[tuple[str, str], tuple[Any, WidgetSpec]] = {}
         self._error_text: dict[str, int] = {}
+        self._warn_text: dict[str, int] = {}
+        self._render_node_warnings: dict[str, list[str]] = {}
         self._text_widgets: set[int] = set()
         self._positions: dict[str, list[int]] = {}
         self._synced_revision = -1
@@ -411,7 +414,8 @@ class EditorApp:
             return False
         self._reset_canvas()
         self._make_textures(*self._preview_size())
-        self.status(f"opened {path}", "ok")
+        g = self.model.graph
+        self.status(f"opened {Path(path).name} ({len(g.nodes)} nodes, {len(g.links)} links)" + (" as an untitled copy" if as_untitled else ""), "ok")
         if self.model.pending_recovery is not None:
             rec = self.model.pending_recovery
             dpg.set_value("ig_recover_text", f"An autosave from {rec.when} holds edits to {self.model.path.name} that were never saved. "
@@ -811,6 +815,7 @@ class EditorApp:
         self._inspected = None
         self._dpg_selection = []
         self._render_node_errors = {}
+        self._render_node_warnings = {}
         self._synced_revision = -1
         self._requested = None
 
@@ -825,6 +830,7 @@ class EditorApp:
         dpg.delete_item(self._nodes.pop(nid))
         self._node_types.pop(nid, None)
         self._error_text.pop(nid, None)
+        self._warn_text.pop(nid, None)
         self._positions.pop(nid, None)
         for key in [k for k in self._attrs if k[0] == nid]:
             self._attr_owner.pop(self._attrs.pop(key), None)
@@ -911,6 +917,7 @@ class EditorApp:
                         self._add_widget(nid, ws)
             with dpg.node_attribute(attribute_type=dpg.mvNode_Attr_Static):
                 self._error_text[nid] = dpg.add_text("", color=_ERROR_RED, wrap=NODE_W + LABEL_W, show=False)
+                self._warn_text[nid] = dpg.add_text("", color=_WARN_AMBER, wrap=NODE_W + LABEL_W, show=False)
         cat = cls.category if cls else "_error"
         dpg.bind_item_theme(node, self._title_themes.get(cat, self._title_themes["_default"]))
 
@@ -957,8 +964,8 @@ class EditorApp:
         elif ws.kind == "combo":
             tag = dpg.add_combo([str(c) for c in ws.choices], default_value=str(value), **kw)
         elif ws.kind == "color":
-            tag = dpg.add_color_edit([int(round(c * 255)) for c in value] + [255], no_alpha=True, display_type=dpg.mvColorEdit_float,
-                                     **kw)
+            tag = dpg.add_color_edit([int(round(c * 255)) for c in value] + [255], no_alpha=True, no_inputs=True,
+                                     display_type=dpg.mvColorEdit_float, **kw)
         elif ws.kind == "vec3":
             tag = dpg.add_input_floatx(default_value=[float(c) for c in value], size=3, format="%.3g", on_enter=True, **kw)
         elif ws.kind == "vec3_list":
@@ -1050,6 +1057,9 @@ class EditorApp:
                     msgs.append(m)
             dpg.set_value(text_tag, "\n".join(f"! {m}" for m in msgs))
             dpg.configure_item(text_tag, show=bool(msgs))
+            warns = self._render_node_warnings.get(nid, [])
+            dpg.set_value(self._warn_text[nid], "\n".join(f"warning: {m}" for m in warns))
+            dpg.configure_item(self._warn_text[nid], show=bool(warns))
             cls = self.model.node_class(nid)
             cat = "_error" if msgs or cls is None else cls.category
             dpg.bind_item_theme(self._nodes[nid], self._title_themes.get(cat, self._title_themes["_default"]))
@@ -1149,6 +1159,7 @@ class EditorApp:
     def _apply_result(self, r) -> None:
         self.last_result = r
         self._render_node_errors = r.node_errors
+        self._render_node_warnings = r.node_warnings
         self._show_problems()
         g = self.model.graph
         fig = g.output

@@ -350,6 +350,7 @@ class EditorModel:
         top = self._undo[-1] if self._undo else None
         if coalesce and key is not None and top is not None and top.open and top.key == key and not self._redo:
             top.after = after
+            top.label = label
             self._serial += 1
             top.serial = self._state = self._serial
         else:

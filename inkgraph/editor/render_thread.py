@@ -17,16 +17,18 @@ in flight stops before its next node when a newer request arrives.
 """
 from __future__ import annotations
 
+import re
 import threading
 import time
 import traceback
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
 import networkx as nx
 import numpy as np
 
-from ..errors import GraphError, InkgraphError, Problem
+from ..errors import GraphError, InkgraphError, InkgraphWarning, Problem
 from ..executor import Executor, FrameRequest, downsample, to_image
 from ..graph import Graph, parse_endpoint
 from ..ports import GBufferData, MeshData, StreamlinesData, TextureData, VolumeData
@@ -53,6 +55,8 @@ class RenderResult:
         ``"NODE.PORT"`` to why it could not be rendered.
     node_errors : dict
         Node id to the messages of the problems or failures found on it.
+    node_warnings : dict
+        Node id to the warnings it gave while running (an empty surface...).
     run_counts : dict
         Node id to how many times it ran for this request (0: taken from the cache).
     seconds : float
@@ -70,6 +74,7 @@ class RenderResult:
     summaries: dict[str, str] = field(default_factory=dict)
     errors: dict[str, str] = field(default_factory=dict)
     node_errors: dict[str, list[str]] = field(default_factory=dict)
+    node_warnings: dict[str, list[str]] = field(default_factory=dict)
     run_counts: dict[str, int] = field(default_factory=dict)
     seconds: float = 0.0
     superseded: int = 0
@@ -86,6 +91,9 @@ class _Request:
     dpi: float
     outputs: list[str]
     submitted_at: float
+
+
+_WARNING_RE = re.compile(r"^node '([^']+)': (.*)$", re.S)
 
 
 class _Superseded(Exception):
@@ -129,6 +137,14 @@ def summarize(value: Any) -> str:
     if isinstance(value, list):
         return f"{len(value)} values"
     return type(value).__name__
+
+
+def _read_image(value: Any, runtime, name: str) -> np.ndarray:
+    """``to_image``, reading an RGBA8 figure straight back (what ``to_image`` gives for
+    it, without the float round trip: a few milliseconds at 935x888)."""
+    if isinstance(value, TextureData) and value.display == "value" and value.texture.dtype == "f1" and value.components == 4:
+        return runtime.read_texture(value.texture)
+    return to_image(value, runtime, name)
 
 
 def _needed(graph: Graph, node_id: str) -> set[str]:
@@ -181,6 +197,7 @@ class RenderThread:
         self._busy = False
         self.startup_error: str | None = None
         self._runs: dict[str, int] = {}
+        self._warnings: dict[str, list[str]] = {}
         self._executor = None
         self.renderer = ""
         self._thread = threading.Thread(target=self._main, name="inkgraph-render", daemon=True)
@@ -355,13 +372,41 @@ class RenderThread:
             return result
         before = executor.run_counts()
         frame = FrameRequest(req.size, graph.view, req.ssaa, req.dpi)
+        # Nodes warn through the warnings module; only this thread records them
+        # (the UI thread does not use catch_warnings), and other warnings pass on.
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", InkgraphWarning)
+            self._render_outputs(runtime, executor, frame, renderable, result)
+        fresh: dict[str, list[str]] = {}
+        for w in caught:
+            m = _WARNING_RE.match(str(w.message)) if issubclass(w.category, InkgraphWarning) else None
+            if m:
+                msgs = fresh.setdefault(m.group(1), [])
+                if m.group(2) not in msgs:
+                    msgs.append(m.group(2))
+            else:
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        after = executor.run_counts()
+        result.run_counts = {n: after.get(n, 0) - before.get(n, 0) for n in after}
+        # a node's warnings hold for its cached result: replaced only when it runs again
+        for n, c in result.run_counts.items():
+            if c:
+                self._warnings.pop(n, None)
+        self._warnings.update(fresh)
+        result.node_warnings = {n: list(m) for n, m in self._warnings.items() if n in graph.nodes}
+        result.seconds = time.perf_counter() - t0
+        result.finished_at = time.perf_counter()
+        return result
+
+    def _render_outputs(self, runtime, executor, frame, renderable, result) -> None:
+        req_ssaa = frame.ssaa
         for out in renderable:
             try:
                 value = executor.render(frame, [out])[out]
                 if isinstance(value, (TextureData, GBufferData)):
-                    img = downsample(to_image(value, runtime, out), req.ssaa)
+                    img = downsample(_read_image(value, runtime, out), req_ssaa)
                     result.images[out] = img
-                    result.floats[out] = (img.astype(np.float32) * np.float32(1 / 255.0)).ravel()
+                    result.floats[out] = np.multiply(img, np.float32(1 / 255.0), dtype=np.float32).ravel()
                 else:
                     result.summaries[out] = summarize(value)
             except _NodeFailure as f:
@@ -375,8 +420,3 @@ class RenderThread:
                 result.errors[out] = msg
             except InkgraphError as e:
                 result.errors[out] = str(e)
-        after = executor.run_counts()
-        result.run_counts = {n: after.get(n, 0) - before.get(n, 0) for n in after}
-        result.seconds = time.perf_counter() - t0
-        result.finished_at = time.perf_counter()
-        return result

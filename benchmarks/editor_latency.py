@@ -1,0 +1,159 @@
+"""How long the editor takes from a parameter change to the updated preview.
+
+Goes through the editor's own path without a window: the change is made on an
+:class:`~inkgraph.editor.model.EditorModel` (validation, undo snapshot), the graph
+is handed to the :class:`~inkgraph.editor.render_thread.RenderThread` (its own GL
+context, one executor), and the clock stops when the preview's RGBA (and the float
+copy a Dear PyGui texture takes) is ready on the other thread.
+
+Two measurements:
+
+* *change to preview*: one change, wait for its preview, repeat (the latency of a
+  single edit);
+* *slider drag*: changes arrive every 16 ms (a 60 Hz drag) without waiting; newer
+  ones supersede older ones, and for each preview shown the time from its change
+  is recorded.
+
+Run counts before and after show which nodes re-ran: a hatching slider must not
+re-run IsoExtract, GBuffer or SSAO.
+
+usage: python benchmarks/editor_latency.py [GRAPH] [--param NODE.PARAM] [--size WxH]
+                                           [--ssaa N] [--steps N] [--drag-seconds S] [--json]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+from inkgraph.editor import EditorModel, RenderThread
+from inkgraph.executor import parse_size
+from inkgraph.resources import presets_root
+
+
+def _pick_param(model: EditorModel) -> str:
+    for nid, spec in model.graph.nodes.items():
+        if spec.type == "HatchLayer":
+            return f"{nid}.spacing"
+    raise SystemExit("error: the graph has no HatchLayer; pass --param NODE.PARAM")
+
+
+def _stats(ms: list[float]) -> dict:
+    ms = sorted(ms)
+    return {
+        "n": len(ms),
+        "median_ms": statistics.median(ms),
+        "p90_ms": ms[min(len(ms) - 1, int(math.ceil(0.9 * len(ms))) - 1)],
+        "min_ms": ms[0],
+        "max_ms": ms[-1],
+    }
+
+
+def run(graph: Path, param: str | None, size: tuple[int, int], ssaa: int, steps: int, drag_seconds: float) -> dict:
+    model = EditorModel.open(graph, recovery_root=Path("/nonexistent/inkgraph-bench"))
+    target = param or _pick_param(model)
+    nid, name = target.split(".", 1)
+    base = float(model.param_value(nid, name))
+    output = model.graph.output
+    dpi = model.graph.settings.dpi * size[0] / model.graph.settings.size[0]
+    rt = RenderThread(model.registry)
+    try:
+        t0 = time.perf_counter()
+        first = rt.wait(rt.submit(model.graph, size, [output], ssaa=ssaa, dpi=dpi), timeout=600)
+        cold = time.perf_counter() - t0
+        if first.errors:
+            raise SystemExit(f"error: {first.errors[output]}")
+        # one warm-up change (the first change after a cold frame pays for pooled textures)
+        model.set_param(nid, name, base * 1.05)
+        rt.wait(rt.submit(model.graph, size, [output], ssaa=ssaa, dpi=dpi))
+        runs_before = rt.run_counts()
+
+        single = []
+        for i in range(steps):
+            t = time.perf_counter()
+            model.set_param(nid, name, round(base * (1.0 + 0.3 * math.sin(i + 1)), 4), coalesce=True)
+            r = rt.wait(rt.submit(model.graph, size, [output], ssaa=ssaa, dpi=dpi))
+            single.append(1000 * (time.perf_counter() - t))
+            assert output in r.images, r.errors
+        model.end_gesture()
+
+        shown, submitted, last = [], 0, 0
+        t_end = time.perf_counter() + drag_seconds
+        next_event = time.perf_counter()
+        while time.perf_counter() < t_end:
+            now = time.perf_counter()
+            if now >= next_event:
+                x = (now - (t_end - drag_seconds)) / drag_seconds
+                model.set_param(nid, name, round(base * (1.0 + 0.5 * math.sin(2 * math.pi * x)), 4), coalesce=True)
+                last = rt.submit(model.graph, size, [output], ssaa=ssaa, dpi=dpi)
+                submitted += 1
+                next_event += 1 / 60
+            r = rt.poll()
+            if r is not None:
+                shown.append(r)
+            time.sleep(0.001)
+        final = rt.wait(last)
+        if not shown or shown[-1].serial != final.serial:
+            shown.append(final)
+        model.end_gesture()
+        runs_after = rt.run_counts()
+    finally:
+        rt.close()
+    reran = {n: runs_after.get(n, 0) - runs_before.get(n, 0) for n in runs_after}
+    types = {n: s.type for n, s in model.graph.nodes.items()}
+    return {
+        "graph": str(graph),
+        "param": target,
+        "size": list(size),
+        "ssaa": ssaa,
+        "renderer": rt.renderer,
+        "machine": f"{platform.node()} {platform.machine()}",
+        "cold_s": cold,
+        "change_to_preview": _stats(single),
+        "drag": {
+            "seconds": drag_seconds,
+            "changes": submitted,
+            "previews_shown": len(shown),
+            "superseded": sum(r.superseded for r in shown),
+            "latency": _stats([1000 * (r.finished_at - r.submitted_at) for r in shown]),
+        },
+        "runs_during_changes": {f"{n} ({types.get(n, '?')})": c for n, c in reran.items()},
+        "undo_steps": len(model._undo),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("graph", nargs="?", default=str(presets_root() / "hatched_brain.json"))
+    p.add_argument("--param", help="NODE.PARAM to change (default: the first HatchLayer's spacing)")
+    p.add_argument("--size", default="935x888", help="preview size (default 935x888)")
+    p.add_argument("--ssaa", type=int, default=1, help="preview supersampling (default 1, the editor's draft quality)")
+    p.add_argument("--steps", type=int, default=20, help="single changes to time (default 20)")
+    p.add_argument("--drag-seconds", type=float, default=3.0, help="length of the simulated 60 Hz drag (default 3)")
+    p.add_argument("--json", action="store_true")
+    a = p.parse_args(argv)
+    rep = run(Path(a.graph), a.param, parse_size(a.size), a.ssaa, a.steps, a.drag_seconds)
+    if a.json:
+        json.dump(rep, sys.stdout, indent=2)
+        print()
+        return 0
+    c, d = rep["change_to_preview"], rep["drag"]
+    print(f"{rep['graph']}: {rep['param']} at {rep['size'][0]}x{rep['size'][1]}, ssaa {rep['ssaa']}, on {rep['renderer']}")
+    print(f"cold preview: {rep['cold_s']:.2f} s")
+    print(f"change -> preview: median {c['median_ms']:.1f} ms, p90 {c['p90_ms']:.1f} ms, "
+          f"min {c['min_ms']:.1f} ms, max {c['max_ms']:.1f} ms over {c['n']} changes")
+    print(f"60 Hz drag for {d['seconds']:.0f} s: {d['changes']} changes, {d['previews_shown']} previews shown, "
+          f"{d['superseded']} superseded; change -> shown median {d['latency']['median_ms']:.1f} ms, "
+          f"p90 {d['latency']['p90_ms']:.1f} ms")
+    print("runs during the changes: " + ", ".join(f"{n} {c}" for n, c in rep["runs_during_changes"].items()))
+    print(f"undo steps for the whole session: {rep['undo_steps']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
