@@ -73,12 +73,13 @@ def run(graph: Path, param: str | None, size: tuple[int, int], ssaa: int, steps:
         rt.wait(rt.submit(model.graph, size, [output], ssaa=ssaa, dpi=dpi))
         runs_before = rt.run_counts()
 
-        single = []
+        single, in_nodes = [], []
         for i in range(steps):
             t = time.perf_counter()
             model.set_param(nid, name, round(base * (1.0 + 0.3 * math.sin(i + 1)), 4), coalesce=True)
             r = rt.wait(rt.submit(model.graph, size, [output], ssaa=ssaa, dpi=dpi))
             single.append(1000 * (time.perf_counter() - t))
+            in_nodes.append(1000 * sum(r.node_seconds.values()))
             assert output in r.images, r.errors
         model.end_gesture()
 
@@ -115,6 +116,7 @@ def run(graph: Path, param: str | None, size: tuple[int, int], ssaa: int, steps:
         "machine": f"{platform.node()} {platform.machine()}",
         "cold_s": cold,
         "change_to_preview": _stats(single),
+        "of_which_nodes_ms": statistics.median(in_nodes),
         "drag": {
             "seconds": drag_seconds,
             "changes": submitted,
@@ -146,7 +148,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{rep['graph']}: {rep['param']} at {rep['size'][0]}x{rep['size'][1]}, ssaa {rep['ssaa']}, on {rep['renderer']}")
     print(f"cold preview: {rep['cold_s']:.2f} s")
     print(f"change -> preview: median {c['median_ms']:.1f} ms, p90 {c['p90_ms']:.1f} ms, "
-          f"min {c['min_ms']:.1f} ms, max {c['max_ms']:.1f} ms over {c['n']} changes")
+          f"min {c['min_ms']:.1f} ms, max {c['max_ms']:.1f} ms over {c['n']} changes "
+          f"(median {rep['of_which_nodes_ms']:.1f} ms in the nodes that ran; the rest is validation, readback, hand-over)")
     print(f"60 Hz drag for {d['seconds']:.0f} s: {d['changes']} changes, {d['previews_shown']} previews shown, "
           f"{d['superseded']} superseded; change -> shown median {d['latency']['median_ms']:.1f} ms, "
           f"p90 {d['latency']['p90_ms']:.1f} ms")

@@ -44,7 +44,7 @@ def fire(item, value=None):
 
 def main(graph: str, out_dir: str) -> int:
     out = Path(out_dir)
-    app = EditorApp(graph, preview_size=(200, 150), preview_ssaa=1, recovery_root=out / "recovery", size=(1280, 800))
+    app = EditorApp(graph, preview_size=(200, 150), preview_ssaa=1, recovery_root=out / "recovery", size=(1600, 960))
     report: dict = {}
     try:
         app.wait_for_preview()
@@ -158,6 +158,42 @@ def main(graph: str, out_dir: str) -> int:
             report["after_slider"] = {"width": app.model.graph.nodes[new_id].params.get("width"),
                                       "undo_label": app.model.undo_label, "undo_steps": len(app.model._undo) - undo_before,
                                       "reran": {n: after[n] - runs.get(n, 0) for n in after}}
+
+            # drag links pin to pin: a refused one (Mesh into GBuffer), then a good one
+            def pin(nid, port, kind):
+                text = dpg.get_item_children(app._attrs[(nid, port, kind)], 1)[0]
+                (tx, ty), (tw, th) = dpg.get_item_rect_min(text), dpg.get_item_rect_size(text)
+                (nx, _), (nw, _) = dpg.get_item_rect_min(app._nodes[nid]), dpg.get_item_rect_size(app._nodes[nid])
+                return vx + (nx + nw if kind == "out" else nx), vy + ty + th / 2
+
+            drag(pin("iso", "mesh", "out"), pin(new_id, "gbuffer", "in"))
+            report["pointer_refused"] = app.messages[-1]
+            drag(pin("ssao", "ao", "out"), pin(new_id, "ao", "in"))
+            report["pointer_link"] = {"undo_label": app.model.undo_label,
+                                      "linked": any(l.from_str == "ssao.ao" and l.to_str == f"{new_id}.ao" for l in app.model.graph.links),
+                                      "shown": len(app._links)}
+
+            # keyboard shortcuts: Ctrl+Z undoes the link just made, Ctrl+Y redoes it
+            def chord(*keys):
+                seen = len(app.messages)
+                for k in keys:
+                    pointer.key(k, True)
+                    app.step()
+                for k in reversed(keys):
+                    pointer.key(k, False)
+                    app.step()
+                for _ in range(30):  # X events reach the window a frame or two later
+                    if len(app.messages) > seen:
+                        break
+                    app.step()
+
+            pointer.move(*at("ig_fig_img"))
+            app.step()
+            chord("Control_L", "z")
+            undone = not any(l.to_str == f"{new_id}.ao" for l in app.model.graph.links)
+            chord("Control_L", "y")
+            redone = any(l.to_str == f"{new_id}.ao" for l in app.model.graph.links)
+            report["keys"] = {"undone": undone, "redone": redone, "links_shown": len(app._links)}
             pointer.close()
 
         # the quit guard: an unsaved edit, a close request, Cancel, then Discard

@@ -29,7 +29,7 @@ def display():
     if exe is None:
         pytest.skip("Xvfb is not installed (scripts/install.sh installs it)")
     r, w = os.pipe()
-    proc = subprocess.Popen([exe, "-displayfd", str(w), "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
+    proc = subprocess.Popen([exe, "-displayfd", str(w), "-screen", "0", "1600x960x24", "-nolisten", "tcp"],
                             pass_fds=(w,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     os.close(w)
     try:
@@ -105,7 +105,7 @@ def test_render_of_the_saved_file_matches_the_preview(session):
 def test_screenshot_shows_the_nodes_and_the_preview(session):
     out, report, _ = session
     shot = np.asarray(Image.open(out / "screenshot.png").convert("RGB")).astype(int)
-    assert shot.shape == (800, 1280, 3)
+    assert shot.shape == (960, 1600, 3)
     from inkgraph.editor.app import CATEGORY_COLOR
 
     categories = {"t1": "Sources", "iso": "Geometry", "gbuffer": "Rendering", "ssao": "Shading", "hatch": "Stylisation",
@@ -163,7 +163,7 @@ def test_edit_command_errors(tmp_path, monkeypatch, capsys, args, message):
 
 
 def test_real_pointer_orbits_zooms_and_drags_a_slider(session):
-    """Pointer events through XTEST, as a user's mouse: each gesture one undo step."""
+    """Pointer and key events through XTEST, as a user's: each gesture one undo step."""
     _, report, _ = session
     if str(report.get("pointer", "")).startswith("unavailable"):
         pytest.skip(report["pointer"])
@@ -177,3 +177,9 @@ def test_real_pointer_orbits_zooms_and_drags_a_slider(session):
     assert slider["width"] > 1.25
     assert slider["reran"]["hatch_layer"] >= 1
     assert all(c == 0 for n, c in slider["reran"].items() if n != "hatch_layer"), slider["reran"]
+    # links dragged from pin to pin with the pointer
+    assert report["pointer_refused"] == ["error", "refused: link 'iso.mesh' -> 'hatch_layer.gbuffer': output type Mesh "
+                                         "does not fit input 'gbuffer' of type GBuffer"]
+    assert report["pointer_link"] == {"undo_label": "Link ssao.ao -> hatch_layer.ao", "linked": True, "shown": 8}
+    # and typed keys: Ctrl+Z takes that link away, Ctrl+Y brings it back
+    assert report["keys"] == {"undone": True, "redone": True, "links_shown": 8}

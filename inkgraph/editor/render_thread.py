@@ -59,6 +59,8 @@ class RenderResult:
         Node id to the warnings it gave while running (an empty surface...).
     run_counts : dict
         Node id to how many times it ran for this request (0: taken from the cache).
+    node_seconds : dict
+        Node id to the seconds its runs took for this request (CPU side, GL calls issued).
     seconds : float
         From the start of this render to the images being ready.
     superseded : int
@@ -76,6 +78,7 @@ class RenderResult:
     node_errors: dict[str, list[str]] = field(default_factory=dict)
     node_warnings: dict[str, list[str]] = field(default_factory=dict)
     run_counts: dict[str, int] = field(default_factory=dict)
+    node_seconds: dict[str, float] = field(default_factory=dict)
     seconds: float = 0.0
     superseded: int = 0
     submitted_at: float = 0.0
@@ -371,6 +374,7 @@ class RenderThread:
             result.finished_at = time.perf_counter()
             return result
         before = executor.run_counts()
+        before_s = {n: st.cpu_time for n, st in executor.stats.items()}
         frame = FrameRequest(req.size, graph.view, req.ssaa, req.dpi)
         # Nodes warn through the warnings module; only this thread records them
         # (the UI thread does not use catch_warnings), and other warnings pass on.
@@ -388,6 +392,7 @@ class RenderThread:
                 warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         after = executor.run_counts()
         result.run_counts = {n: after.get(n, 0) - before.get(n, 0) for n in after}
+        result.node_seconds = {n: st.cpu_time - before_s.get(n, 0.0) for n, st in executor.stats.items()}
         # a node's warnings hold for its cached result: replaced only when it runs again
         for n, c in result.run_counts.items():
             if c:

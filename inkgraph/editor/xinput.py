@@ -1,4 +1,4 @@
-"""Synthetic pointer input through X11's XTEST extension, for scripted sessions of
+"""Synthetic pointer and key input through X11's XTEST extension, for scripted sessions of
 the editor (the docs screenshot pans the canvas with it; the end-to-end test drags
 the preview with it).  Linux with libX11 and libXtst only."""
 from __future__ import annotations
@@ -13,7 +13,7 @@ __all__ = ["XPointer"]
 
 
 class XPointer:
-    """Move the pointer and press buttons on ``$DISPLAY`` as a user would.
+    """Move the pointer, press buttons and keys on ``$DISPLAY`` as a user would.
 
     Raises
     ------
@@ -33,6 +33,11 @@ class XPointer:
         self._x11.XCloseDisplay.argtypes = [ctypes.c_void_p]
         self._xtst.XTestFakeMotionEvent.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_ulong]
         self._xtst.XTestFakeButtonEvent.argtypes = [ctypes.c_void_p, ctypes.c_uint, ctypes.c_int, ctypes.c_ulong]
+        self._xtst.XTestFakeKeyEvent.argtypes = [ctypes.c_void_p, ctypes.c_uint, ctypes.c_int, ctypes.c_ulong]
+        self._x11.XStringToKeysym.restype = ctypes.c_ulong
+        self._x11.XStringToKeysym.argtypes = [ctypes.c_char_p]
+        self._x11.XKeysymToKeycode.restype = ctypes.c_ubyte
+        self._x11.XKeysymToKeycode.argtypes = [ctypes.c_void_p, ctypes.c_ulong]
         name = display or os.environ.get("DISPLAY", "")
         self._d = self._x11.XOpenDisplay(name.encode())
         if not self._d:
@@ -46,6 +51,14 @@ class XPointer:
     def button(self, number: int, down: bool) -> None:
         """Press (``down``) or release a button: 1 left, 2 middle, 3 right, 4/5 wheel up/down."""
         self._xtst.XTestFakeButtonEvent(self._d, number, 1 if down else 0, 0)
+        self._x11.XFlush(self._d)
+
+    def key(self, name: str, down: bool) -> None:
+        """Press or release a key by its X keysym name (``"z"``, ``"Control_L"``, ``"Delete"``)."""
+        code = self._x11.XKeysymToKeycode(self._d, self._x11.XStringToKeysym(name.encode()))
+        if not code:
+            raise GPUError(f"no key {name!r} on this display")
+        self._xtst.XTestFakeKeyEvent(self._d, code, 1 if down else 0, 0)
         self._x11.XFlush(self._d)
 
     def close(self) -> None:
