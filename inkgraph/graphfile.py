@@ -138,7 +138,8 @@ def graph_to_dict(graph: Graph) -> dict:
     doc["links"] = [{"from": l.from_str, "to": l.to_str} for l in graph.links]
     doc["view"] = graph.view.model_dump(mode="json", exclude_defaults=False)
     doc["output"] = graph.output
-    doc["settings"] = graph.settings.model_dump(mode="json")
+    # only the settings the file (or the user) set: new settings don't grow old files
+    doc["settings"] = graph.settings.model_dump(mode="json", exclude_unset=True)
     return json.loads(json.dumps(doc))  # plain JSON types only (tuples become lists)
 
 

@@ -7,6 +7,8 @@ import os
 
 import pytest
 
+from inkgraph.nodes import HatchLayer
+
 from inkgraph import DataError, GraphError, ParamError
 from inkgraph.editor import EditorModel, auto_layout
 from inkgraph.editor.params import format_text_value, parse_text_value, widget_specs
@@ -230,8 +232,7 @@ def test_slider_drag_is_one_undo_step(model):
         ("vol", "path", "",
          "node 'vol' (VolumeSource): parameter 'path' = '' refused: String should have at least 1 character; it stays 'ball.nii.gz'"),
         ("hatch", "colour", 1,
-         "node 'hatch' (HatchLayer): no parameter 'colour' (parameters: spacing, width, directions, ao_guided, lit, step, dark, "
-         "dark_gain, offset, objects)"),
+         "node 'hatch' (HatchLayer): no parameter 'colour' (parameters: " + ", ".join(HatchLayer.Params.model_fields) + ")"),
     ],
 )
 def test_rejected_param_keeps_the_old_value(model, node, name, value, message):

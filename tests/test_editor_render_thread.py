@@ -162,12 +162,12 @@ def test_node_warnings_come_back_on_their_node(editing):
     model, rt = editing
     model.set_param("iso", "threshold", 5000.0)
     r = rt.wait(rt.submit(model.graph, SIZE, [model.graph.output]))
-    assert r.node_warnings == {"iso": ["threshold 5000.0 lies outside the volume's values; the surface is empty"]}
+    assert r.node_warnings == {"iso": ["threshold 5000.0 lies outside the volume's values (0 to 100); the surface is empty"]}
     assert "out.image" in r.images and (r.images["out.image"][..., :3] == 255).all()  # paper only
     # the warning stays while the surface comes from the cache, and goes once it is re-extracted
     model.set_param("hatch", "spacing", 9.0)
     r = rt.wait(rt.submit(model.graph, SIZE, [model.graph.output]))
-    assert r.run_counts["iso"] == 0 and r.node_warnings == {"iso": ["threshold 5000.0 lies outside the volume's values; the surface is empty"]}
+    assert r.run_counts["iso"] == 0 and r.node_warnings == {"iso": ["threshold 5000.0 lies outside the volume's values (0 to 100); the surface is empty"]}
     model.set_param("iso", "threshold", 50.0)
     r = rt.wait(rt.submit(model.graph, SIZE, [model.graph.output]))
     assert r.node_warnings == {}
