@@ -24,6 +24,7 @@ __all__ = [
     "StreamlinesData",
     "GBufferData",
     "TextureData",
+    "PlanesData",
     "Camera",
 ]
 
@@ -231,6 +232,41 @@ class TextureData:
         return self.texture.dtype
 
 
+@dataclass
+class PlanesData:
+    """Cutting planes in world RAS millimetres (paper §3.3).
+
+    A plane removes what lies on the positive side of its normal.  The plane masks
+    that planes give rise to label plane ``k``'s gray matter `gray_code` ``(k)`` and
+    every plane's white region `WHITE` (paper §3.4, Fig. 9(b)); 0 is no cut.
+
+    Attributes
+    ----------
+    planes : list of ((3,) ndarray, (3,) ndarray)
+        ``(point, unit normal)`` per plane.
+    """
+
+    planes: list
+    WHITE = 255
+    MAX_PLANES = 6
+
+    @staticmethod
+    def gray_code(index: int) -> int:
+        """The 8-bit mask value of plane ``index``'s gray matter: 40, 72, 104..."""
+        return 40 + 32 * int(index)
+
+    def equations(self) -> np.ndarray:
+        """``(n, 4)`` float32 rows ``(nx, ny, nz, d)``: removed where ``dot(n, x) > d``."""
+        out = np.zeros((len(self.planes), 4), "f4")
+        for i, (p, n) in enumerate(self.planes):
+            out[i, :3] = n
+            out[i, 3] = float(np.dot(n, p))
+        return out
+
+    def __len__(self) -> int:
+        return len(self.planes)
+
+
 @dataclass(frozen=True)
 class PortType:
     """A port type: its name, the value class it carries and its supertype."""
@@ -264,6 +300,7 @@ PORT_TYPES: dict[str, PortType] = {
         _TEXTURE,
         PortType("Mask", TextureData, "A single-channel coverage or label texture (0..1).", _TEXTURE),
         PortType("Image", TextureData, "An RGBA8 colour image.", _TEXTURE),
+        PortType("Planes", PlanesData, "Cutting planes (point and normal each) in world millimetres."),
     )
 }
 

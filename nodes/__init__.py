@@ -1,9 +1,12 @@
 """inkgraph's built-in nodes, one technique per module (installed as ``inkgraph.nodes``)."""
 from .composite import Composite
+from .cutting_planes import CuttingPlanes
 from .gbuffer import GBuffer
 from .hatch import HatchLayer
 from .iso_extract import IsoExtract
+from .plane_mask import PlaneMask
 from .ssao import SSAO
+from .stipple import Stipple
 from .streamlines_source import StreamlinesSource
 from .surface_source import SurfaceSource
 from .volume_source import VolumeSource
@@ -17,4 +20,7 @@ __all__ = [
     "SSAO",
     "HatchLayer",
     "Composite",
+    "CuttingPlanes",
+    "PlaneMask",
+    "Stipple",
 ]

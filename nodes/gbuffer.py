@@ -6,9 +6,11 @@ import numpy as np
 from pydantic import Field
 
 from inkgraph.node import Input, Node, NodeParams, Output
-from inkgraph.ports import GBufferData
+from inkgraph.ports import GBufferData, PlanesData
 
 __all__ = ["GBuffer"]
+
+_GL_CLIP_DISTANCE0 = 0x3000
 
 
 class GBuffer(Node):
@@ -16,18 +18,23 @@ class GBuffer(Node):
 
     World positions are kept as 32-bit floats (the paper notes that lower precision
     gives jagged hatching lines when zooming in); each mesh writes its object id so
-    later passes can treat objects apart.
+    later passes can treat objects apart.  With ``clip`` connected, whatever lies on
+    the positive side of a cutting plane is clipped away (paper §3.3), so the inside
+    of the surfaces shows.
     """
 
     category = "Rendering"
     view_dependent = True
-    inputs = {"meshes": Input("Mesh", multiple=True, description="Surfaces to rasterise, each with its object id.")}
+    inputs = {
+        "meshes": Input("Mesh", multiple=True, description="Surfaces to rasterise, each with its object id."),
+        "clip": Input("Planes", required=False, description="Cutting planes; the side each normal points to is removed."),
+    }
     outputs = {"gbuffer": Output("GBuffer", "Positions (RGBA32F, id in w), normals (depth in w), depth.")}
 
     class Params(NodeParams):
         pass
 
-    def run(self, ctx, meshes):
+    def run(self, ctx, meshes, clip=None):
         cam = ctx.camera
         size = cam.size
         pos = ctx.texture(size, 4, "f4")
@@ -43,6 +50,14 @@ class GBuffer(Node):
             fwd = cam.center - cam.eye
             _set(prog, "u_view_dir", tuple(float(x) for x in fwd / np.linalg.norm(fwd)))
             _set(prog, "u_orthographic", cam.orthographic)
+            n_clip = len(clip) if clip is not None else 0
+            equations = np.zeros((PlanesData.MAX_PLANES, 4), "f4")
+            if n_clip:
+                equations[:n_clip] = clip.equations()
+            prog["u_clip"].write(equations.tobytes())
+            prog["u_clip_count"].value = n_clip
+            for i in range(n_clip):
+                ctx.ctx.enable_direct(_GL_CLIP_DISTANCE0 + i)
             for mesh in meshes:
                 if mesh.empty:
                     continue
@@ -50,6 +65,8 @@ class GBuffer(Node):
                 vao = ctx.ctx.vertex_array(prog, [(mesh.buffer, "3f 3f", "a_position", "a_normal")])
                 vao.render(moderngl.TRIANGLES, vertices=mesh.n_vertices)
                 vao.release()
+            for i in range(n_clip):
+                ctx.ctx.disable_direct(_GL_CLIP_DISTANCE0 + i)
             ctx.ctx.disable(moderngl.DEPTH_TEST)
         return {"gbuffer": GBufferData(pos, nrm, depth, cam)}
 

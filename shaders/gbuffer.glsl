@@ -2,12 +2,17 @@
 #include "lib/camera.glsl"
 
 #if defined VERTEX_SHADER
+uniform vec4 u_clip[6];      // cutting planes (n, d): removed where dot(n, x) > d (paper §3.3)
+uniform int u_clip_count;
 in vec3 a_position;
 in vec3 a_normal;
 out vec3 v_world;
 out vec3 v_normal;
 out float v_eye_depth;
+out float gl_ClipDistance[6];
 void main() {
+    for (int i = 0; i < 6; ++i)
+        gl_ClipDistance[i] = i < u_clip_count ? u_clip[i].w - dot(u_clip[i].xyz, a_position) : 1.0;
     vec4 eye = u_view * vec4(a_position, 1.0);
     v_world = a_position;
     v_normal = a_normal;

@@ -1,0 +1,162 @@
+"""`PlaneMask`: where the cutting planes cut the brain, white and gray matter apart
+(paper §3.3 steps 1-2, and the mask of §3.4, Fig. 9(b))."""
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+from pydantic import Field, field_validator
+
+from inkgraph.node import Input, Node, NodeParams, Output
+from inkgraph.ports import PlanesData, TextureData, VolumeData
+
+__all__ = ["PlaneMask"]
+
+
+class PlaneMask(Node):
+    """Label the cut faces: white matter, a gray id per plane for gray matter, 0 elsewhere.
+
+    Each plane is drawn as a large quad.  A fragment is kept only where the volume
+    exceeds ``threshold`` (inside the iso-surface, paper §3.3), where no other plane
+    has cut it away and where no surface of the G-buffer lies in front of it; it is
+    gray matter where the segmentation says so (a probability map at or above
+    ``gray_threshold``, or a label volume with one of ``gray_labels``).  The ``mask``
+    holds `PlanesData.WHITE` for white regions and `PlanesData.gray_code` of the plane
+    for its gray matter, so later passes treat planes apart (paper §3.4).  ``contour``
+    optionally draws the line between gray and white matter (paper Fig. 2(a), (b))
+    and the outline of each cut.
+    """
+
+    category = "Rendering"
+    view_dependent = True
+    inputs = {
+        "planes": Input("Planes"),
+        "volume": Input("Volume", description="The scalar volume whose iso-surface the planes cut (the T1)."),
+        "segmentation": Input("Volume", required=False, description="Gray-matter probability map or label volume."),
+        "gbuffer": Input("GBuffer", required=False, description="The clipped surfaces of the same view, for the depth test."),
+    }
+    outputs = {
+        "mask": Output("Mask", "R8 labels: 255 white matter, 40 + 32 k plane k's gray matter, 0 no cut."),
+        "contour": Output("Mask", "Ink, R8: the gray/white contour and the cut's outline."),
+    }
+
+    class Params(NodeParams):
+        threshold: float = Field(60.0, description="Iso-value: the cut is kept where the volume exceeds it (as IsoExtract).")
+        smooth: float = Field(0.0, ge=0, le=10, description="Gaussian smoothing of the volume in voxels before the test; set it as IsoExtract's smooth so the cut meets the surface.")
+        gray_threshold: float = Field(0.5, description="Segmentation value at and above which a point is gray matter (probability maps).")
+        gray_labels: list[int] = Field(default_factory=list, max_length=16, description="For a label volume: the labels that are gray matter (nearest voxel); empty = a probability map.")
+        contour_width: float = Field(0.0, ge=0, le=20, description="Width of the gray/white contour line, output pixels; 0 = none.")
+        outline_width: float = Field(0.0, ge=0, le=20, description="Width of the line around each cut face, output pixels; 0 = none.")
+
+        @field_validator("gray_labels")
+        @classmethod
+        def _labels(cls, v):
+            for label in v:
+                if not 0 <= label <= 2**24:
+                    raise ValueError(f"label {label} is outside 0..16777216")
+            return v
+
+    def __init__(self, params=None, node_id=""):
+        super().__init__(params, node_id)
+        self._smoothed: tuple | None = None
+
+    def _volume(self, ctx, volume: VolumeData) -> VolumeData:
+        """The volume as the test sees it: smoothed like IsoExtract, once per input."""
+        s = self.params.smooth
+        if s <= 0:
+            return volume
+        key = (id(volume.array), s)
+        if self._smoothed is None or self._smoothed[0] != key:
+            from scipy.ndimage import gaussian_filter
+
+            if self._smoothed is not None:
+                self._smoothed[1].release()
+            smoothed = gaussian_filter(volume.array, s, mode="nearest").astype(np.float32)
+            self._smoothed = (key, VolumeData(smoothed, volume.affine, volume.source))
+        return self._smoothed[1]
+
+    def run(self, ctx, planes, volume, segmentation=None, gbuffer=None):
+        p = self.params
+        cam = gbuffer.camera if gbuffer is not None else ctx.camera
+        size = cam.size
+        mask = ctx.texture(size, 1, "f1")
+        depth = ctx.gpu.pool.acquire(size, depth=True)
+        vol = self._volume(ctx, volume)
+        prog = ctx.program("plane_mask")
+        equations = np.zeros((PlanesData.MAX_PLANES, 4), "f4")
+        equations[: len(planes)] = planes.equations()
+        quads = _quads(planes, vol.bounds)
+        vbo = ctx.ctx.buffer(quads.tobytes())
+        vao = ctx.ctx.vertex_array(prog, [(vbo, "3f", "a_position")])
+        try:
+            with ctx.target([mask], depth, clear=(0.0, 0.0, 0.0, 0.0)):
+                ctx.ctx.enable(moderngl.DEPTH_TEST)
+                ctx.ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
+                prog["u_view"].write(cam.gl(cam.view))
+                prog["u_proj"].write(cam.gl(cam.proj))
+                vol.texture(ctx.ctx).use(0)
+                prog["t_volume"].value = 0
+                prog["u_volume_from_world"].write(cam.gl(np.linalg.inv(vol.affine)))
+                prog["u_volume_shape"].value = tuple(float(x) for x in vol.array.shape[:3])
+                prog["u_threshold"].value = p.threshold
+                _set(prog, "u_has_segmentation", segmentation is not None)
+                if segmentation is not None:
+                    segmentation.texture(ctx.ctx).use(1)
+                    _set(prog, "t_segmentation", 1)
+                    _write(prog, "u_segmentation_from_world", cam.gl(np.linalg.inv(segmentation.affine)))
+                    _set(prog, "u_segmentation_shape", tuple(float(x) for x in segmentation.array.shape[:3]))
+                    _set(prog, "u_gray_threshold", p.gray_threshold)
+                    labels = np.zeros(16, "f4")
+                    labels[: len(p.gray_labels)] = p.gray_labels
+                    _write(prog, "u_labels", labels.tobytes())
+                    _set(prog, "u_label_count", len(p.gray_labels))
+                _set(prog, "u_has_gbuffer", gbuffer is not None)
+                if gbuffer is not None:
+                    gbuffer.position.use(2)
+                    _set(prog, "t_position", 2)
+                prog["u_planes"].write(equations.tobytes())
+                prog["u_plane_count"].value = len(planes)
+                for k in range(len(planes)):
+                    prog["u_plane"].value = k
+                    prog["u_gray_code"].value = PlanesData.gray_code(k) / 255.0
+                    vao.render(moderngl.TRIANGLES, vertices=6, first=6 * k)
+                ctx.ctx.disable(moderngl.DEPTH_TEST)
+        finally:
+            vao.release()
+            vbo.release()
+            ctx.gpu.pool.release(depth)
+        contour = ctx.texture(size, 1, "f1")
+        cprog = ctx.program("plane_contour")
+        with ctx.target([contour], clear=(0.0, 0.0, 0.0, 0.0)):
+            if p.contour_width > 0 or p.outline_width > 0:
+                mask.use(0)
+                cprog["t_mask"].value = 0
+                cprog["u_size"].value = (float(size[0]), float(size[1]))
+                cprog["u_contour_radius"].value = p.contour_width * cam.pixel_scale / 2.0
+                cprog["u_outline_radius"].value = p.outline_width * cam.pixel_scale
+                ctx.gpu.draw_fullscreen(cprog)
+        return {"mask": TextureData(mask, cam), "contour": TextureData(contour, cam, display="ink")}
+
+
+def _quads(planes: PlanesData, bounds: np.ndarray) -> np.ndarray:
+    """Two triangles per plane, centred on the volume and covering all of it."""
+    centre = bounds.mean(0)
+    half = float(np.linalg.norm(bounds[1] - bounds[0]))
+    out = []
+    for point, n in planes.planes:
+        c = centre - n * float(np.dot(centre - point, n))
+        a = np.cross(n, [0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.cross(n, [1.0, 0.0, 0.0])
+        a /= np.linalg.norm(a)
+        b = np.cross(n, a)
+        v = [c + half * (sa * a + sb * b) for sa, sb in ((-1, -1), (1, -1), (1, 1), (-1, -1), (1, 1), (-1, 1))]
+        out.extend(v)
+    return np.asarray(out, "f4")
+
+
+def _set(prog, name, value):
+    if name in prog:
+        prog[name].value = value
+
+
+def _write(prog, name, data):
+    if name in prog:
+        prog[name].write(data)

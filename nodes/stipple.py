@@ -1,0 +1,138 @@
+"""`Stipple`: gray matter on the cut faces stippled with recursive Wang tiles (paper §3.3)."""
+from __future__ import annotations
+
+import math
+
+import moderngl
+import numpy as np
+from pydantic import Field
+
+from inkgraph.errors import ParamError
+from inkgraph.node import Input, Node, NodeParams, Output
+from inkgraph.ports import Camera, PlanesData, TextureData
+
+from .wang_tiles import select_points, tile_set, tiling_salt
+
+__all__ = ["Stipple", "stipple_points"]
+
+TILE_MM = 8.0          # side of a level-0 Wang tile on the virtual plane, mm
+MAX_DOTS = 4_000_000   # per frame; beyond this the parameters are surely a mistake
+
+
+def stipple_points(camera: Camera, planes: PlanesData, tone: float, dot_size: float, seed: int) -> list[np.ndarray]:
+    """The stipple centres of each plane in framebuffer pixels (GL: origin bottom left).
+
+    Per plane, a virtual plane facing the viewer is placed through the cutting plane's
+    point and tiled with recursive Wang tiles of `TILE_MM` (paper §3.3: placement in
+    2D, no perspective distortion of spacing or dots).  The tiles in view and the
+    recursion depth follow from the zoom; points are taken in rank order until the
+    density gives ``tone`` with dots of ``dot_size`` output pixels.
+
+    Returns
+    -------
+    list of (M_k, 2) float64 ndarray
+        One array per plane (empty where its point is behind the camera).
+    """
+    w, h = camera.size
+    radius = dot_size * camera.pixel_scale / 2.0
+    density_px = tone / (math.pi * radius * radius)   # dots per framebuffer pixel
+    if density_px * w * h > MAX_DOTS:
+        raise ParamError(
+            f"tone {tone} with dot_size {dot_size} needs about {int(density_px * w * h)} dots on a {w}x{h} frame; "
+            f"at most {MAX_DOTS} are drawn: raise dot_size or lower tone"
+        )
+    ts = tile_set(seed)
+    out = []
+    for k, (point, normal) in enumerate(planes.planes):
+        anchor = _anchor(camera, point, normal)
+        if anchor is None:
+            out.append(np.zeros((0, 2)))
+            continue
+        (ax, ay), px_per_mm = anchor
+        tile_px = TILE_MM * px_per_mm
+        rect = (-ax / tile_px, -ay / tile_px, (w - ax) / tile_px, (h - ay) / tile_px)
+        tau = ts.tau_for_density(density_px * tile_px * tile_px)
+        pts, _ = select_points(ts, rect, tau, tiling_salt(seed, k))
+        out.append(np.column_stack([ax + pts[:, 0] * tile_px, ay + pts[:, 1] * tile_px]))
+    return out
+
+
+def _anchor(camera: Camera, point, normal):
+    """Where the virtual plane's origin projects (GL pixels) and its pixels per mm there.
+
+    The plane's own point, or the point of the plane nearest the scene centre when the
+    former is behind the camera.
+    """
+    w, h = camera.size
+    for p in (np.asarray(point, float), camera.center - normal * float(np.dot(camera.center - point, normal))):
+        eye = camera.view @ np.append(p, 1.0)
+        depth = -eye[2]
+        if not camera.orthographic and depth <= camera.near * 0.5:
+            continue
+        clip = camera.proj @ eye
+        ndc = clip[:2] / clip[3]
+        scale = camera.proj[0, 0] * w / 2.0
+        if not camera.orthographic:
+            scale /= depth
+        return ((ndc[0] + 1) * w / 2.0, (ndc[1] + 1) * h / 2.0), float(scale)
+    return None
+
+
+class Stipple(Node):
+    """Stipple each plane's gray matter with zoom-coherent blue noise (recursive Wang tiles).
+
+    The dots are GL points of ``dot_size`` output pixels (scaled by supersampling and
+    DPI, like the hatching's width: print uses smaller dots at a higher resolution,
+    paper §3.5) whose number keeps the ink coverage at ``tone`` at any zoom.  Zooming
+    in keeps every dot where it is on the plane and adds new ones between them.  On
+    the GPU, each dot is drawn only where the mask holds its plane's gray id (the
+    paper's stencil test).  The same ``seed`` gives the same dots every run.
+    """
+
+    category = "Stylisation"
+    view_dependent = True
+    inputs = {
+        "planes": Input("Planes"),
+        "mask": Input("Mask", description="PlaneMask's mask: dots land only on their own plane's gray matter."),
+    }
+    outputs = {"ink": Output("Mask", "Ink coverage, R8: 1 = ink.")}
+
+    class Params(NodeParams):
+        tone: float = Field(0.2, ge=0.01, le=0.6, description="Ink coverage of the stippled gray matter, 0..1.")
+        dot_size: float = Field(2.0, ge=0.5, le=32, description="Dot diameter in output pixels at 96 dpi.")
+        seed: int = Field(1, ge=0, le=2**31 - 1, description="Builds the Wang tile set (cached); another seed, other dots.")
+
+    def run(self, ctx, planes, mask):
+        p = self.params
+        cam = mask.camera or ctx.camera
+        size = cam.size
+        points = stipple_points(cam, planes, p.tone, p.dot_size, p.seed)
+        ink = ctx.texture(size, 1, "f1")
+        n = sum(len(a) for a in points)
+        with ctx.target([ink], clear=(0.0, 0.0, 0.0, 0.0)):
+            if n:
+                data = np.zeros((n, 3), "f4")
+                i = 0
+                for k, a in enumerate(points):
+                    data[i : i + len(a), :2] = a
+                    data[i : i + len(a), 2] = PlanesData.gray_code(k)
+                    i += len(a)
+                prog = ctx.program("stipple")
+                vbo = ctx.ctx.buffer(data.tobytes())
+                vao = ctx.ctx.vertex_array(prog, [(vbo, "2f 1f", "a_position", "a_code")])
+                try:
+                    mask.texture.use(0)
+                    prog["t_mask"].value = 0
+                    prog["u_size"].value = (float(size[0]), float(size[1]))
+                    prog["u_diameter"].value = p.dot_size * cam.pixel_scale
+                    ctx.ctx.enable(moderngl.BLEND | moderngl.PROGRAM_POINT_SIZE)
+                    ctx.ctx.blend_equation = moderngl.MAX   # overlapping dots do not add up past full ink
+                    ctx.ctx.blend_func = moderngl.ONE, moderngl.ONE
+                    vao.render(moderngl.POINTS, vertices=n)
+                finally:
+                    ctx.ctx.blend_equation = moderngl.FUNC_ADD
+                    ctx.ctx.blend_func = moderngl.DEFAULT_BLENDING
+                    ctx.ctx.disable(moderngl.BLEND | moderngl.PROGRAM_POINT_SIZE)
+                    vao.release()
+                    vbo.release()
+        return {"ink": TextureData(ink, cam, display="ink")}
