@@ -98,10 +98,13 @@ class PlaneMask(Node):
                 prog["u_volume_from_world"].write(cam.gl(np.linalg.inv(vol.affine)))
                 prog["u_volume_shape"].value = tuple(float(x) for x in vol.array.shape[:3])
                 prog["u_threshold"].value = p.threshold
+                # each sampler on its own unit even when unused: a sampler2D and a
+                # sampler3D on one unit make the draw an invalid operation
+                _set(prog, "t_segmentation", 1)
+                _set(prog, "t_position", 2)
                 _set(prog, "u_has_segmentation", segmentation is not None)
                 if segmentation is not None:
                     segmentation.texture(ctx.ctx).use(1)
-                    _set(prog, "t_segmentation", 1)
                     _write(prog, "u_segmentation_from_world", cam.gl(np.linalg.inv(segmentation.affine)))
                     _set(prog, "u_segmentation_shape", tuple(float(x) for x in segmentation.array.shape[:3]))
                     _set(prog, "u_gray_threshold", p.gray_threshold)
@@ -112,7 +115,6 @@ class PlaneMask(Node):
                 _set(prog, "u_has_gbuffer", gbuffer is not None)
                 if gbuffer is not None:
                     gbuffer.position.use(2)
-                    _set(prog, "t_position", 2)
                 prog["u_planes"].write(equations.tobytes())
                 prog["u_plane_count"].value = len(planes)
                 for k in range(len(planes)):

@@ -15,7 +15,8 @@ from .wang_tiles import select_points, tile_set, tiling_salt
 
 __all__ = ["Stipple", "stipple_points"]
 
-TILE_MM = 8.0          # side of a level-0 Wang tile on the virtual plane, mm
+TILE_MM = 128.0        # side of a level-0 Wang tile on the virtual plane, mm: finer detail comes
+                       # from the recursion, and at least one point per tile must be sparse enough
 MAX_DOTS = 4_000_000   # per frame; beyond this the parameters are surely a mistake
 
 
@@ -50,7 +51,8 @@ def stipple_points(camera: Camera, planes: PlanesData, tone: float, dot_size: fl
             continue
         (ax, ay), px_per_mm = anchor
         tile_px = TILE_MM * px_per_mm
-        rect = (-ax / tile_px, -ay / tile_px, (w - ax) / tile_px, (h - ay) / tile_px)
+        m = radius + 1.0   # dots just outside the frame reach into it
+        rect = ((-m - ax) / tile_px, (-m - ay) / tile_px, (w + m - ax) / tile_px, (h + m - ay) / tile_px)
         tau = ts.tau_for_density(density_px * tile_px * tile_px)
         pts, _ = select_points(ts, rect, tau, tiling_salt(seed, k))
         out.append(np.column_stack([ax + pts[:, 0] * tile_px, ay + pts[:, 1] * tile_px]))

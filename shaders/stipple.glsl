@@ -23,7 +23,10 @@ void main() {
     float code = floor(texelFetch(t_mask, ivec2(gl_FragCoord.xy), 0).r * 255.0 + 0.5);
     if (code != v_code) discard;
     float d = length(gl_PointCoord - 0.5) * (u_diameter + 2.0);
-    float coverage = clamp(u_diameter * 0.5 + 0.5 - d, 0.0, 1.0);
+    // a one-pixel ramp around radius r covers pi r^2 + pi/12: centre it on sqrt(r^2 - 1/12)
+    // so each dot puts exactly the ink of a disc of the set diameter on the paper
+    float r = u_diameter * 0.5;
+    float coverage = clamp(sqrt(max(r * r - 1.0 / 12.0, 0.0)) + 0.5 - d, 0.0, 1.0);
     if (coverage <= 0.0) discard;
     f_ink = coverage;
 }

@@ -1,0 +1,191 @@
+"""Stipples from recursive Wang tiles (paper §3.3, Kopf et al. 2006): only on their
+plane's gray matter, zoom-coherent, even in tone, blue noise, deterministic."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import ndimage
+from scipy.spatial import cKDTree
+
+from inkgraph import ParamError, testing
+from inkgraph.nodes import CuttingPlanes, Stipple, wang_tiles
+from inkgraph.nodes.stipple import stipple_points
+from inkgraph.ports import PlanesData
+
+SIZE = (160, 160)
+BOUNDS = [np.array([[-60.0, -60, -60], [60, 60, 60]])]
+GRAY0, GRAY1 = PlanesData.gray_code(0), PlanesData.gray_code(1)
+
+
+def planes(n=1) -> PlanesData:
+    pl = [{"point": [0, 0, 0], "normal": [-1, 0, 0]}, {"point": [0, 0, 10], "normal": [0, 0, 1]}][:n]
+    return CuttingPlanes({"planes": pl}).run(None)["planes"]
+
+
+def render(zoom=1.0, tone=0.2, dot_size=2.0, mask=None, n_planes=1, seed=1, pixel_scale=1.0, size=SIZE):
+    cam = testing.camera(BOUNDS, size, {"zoom": zoom}, pixel_scale)
+    if mask is None:
+        mask = np.full(size[::-1], GRAY0, np.uint8)
+    m = testing.texture(mask)
+    m.camera = cam
+    node = Stipple({"tone": tone, "dot_size": dot_size, "seed": seed})
+    ink = testing.read(testing.run_node(node, camera=cam, planes=planes(n_planes), mask=m)["ink"])[..., 0]
+    return ink.astype(np.float64) / 255.0, cam
+
+
+def dots(ink: np.ndarray) -> np.ndarray:
+    """Centres (x, y in pixels, top row first) of the dots of an ink image."""
+    lab, n = ndimage.label(ink > 0.5)
+    c = ndimage.center_of_mass(ink, lab, range(1, n + 1))
+    return np.array([(x + 0.5, y + 0.5) for y, x in c]).reshape(-1, 2)
+
+
+def test_no_stipple_outside_its_planes_gray_matter(gl):
+    h, w = SIZE[::-1]
+    yy, xx = np.mgrid[0:h, 0:w]
+    r = np.hypot(xx - w / 2, yy - h / 2)
+    mask = np.zeros((h, w), np.uint8)
+    mask[r < 70] = PlanesData.WHITE
+    mask[(r < 70) & (xx < w / 2)] = GRAY0
+    mask[(r < 70) & (xx >= w / 2) & (yy < h / 2)] = GRAY1
+    ink, _ = render(mask=mask, n_planes=2)
+    assert ink[mask == GRAY0].mean() > 0.1 and ink[mask == GRAY1].mean() > 0.1
+    assert ink[(mask != GRAY0) & (mask != GRAY1)].max() == 0      # white matter and the rest stay white
+    one, _ = render(mask=mask, n_planes=1)
+    assert one[mask == GRAY0].mean() > 0.1
+    assert one[mask != GRAY0].max() == 0                          # plane 0's dots never land on plane 1
+
+
+def test_zoom_coherence(gl):
+    """Dots of zoom 1 stay where they are at zoom 2; new ones come in between."""
+    one, _ = render(zoom=1.0, tone=0.15, dot_size=3.0)
+    two, _ = render(zoom=2.0, tone=0.15, dot_size=3.0)
+    d1, d2 = dots(one), dots(two)
+    centre = np.array(SIZE) / 2.0
+    mapped = centre + 2.0 * (d1 - centre)
+    inside = np.all((mapped > 3) & (mapped < np.array(SIZE) - 3), axis=1)
+    assert inside.sum() > 50
+    dist, _ = cKDTree(d2).query(mapped[inside])
+    assert (dist <= 1.5).mean() >= 0.95
+    assert len(d2) > 3 * inside.sum()                             # ... and many were added
+
+
+@pytest.mark.parametrize("zoom", [0.5, 1.0, 2.0, 4.0])
+@pytest.mark.parametrize("tone", [0.12, 0.3])
+def test_tone_stays_at_the_target_at_every_zoom(gl, zoom, tone):
+    ink, _ = render(zoom=zoom, tone=tone)
+    assert ink.mean() == pytest.approx(tone, rel=0.10)
+
+
+def test_dot_size_scales_with_the_pixel_scale(gl):
+    """Supersampling 2: dots twice as wide, a quarter as many per pixel, the same tone."""
+    a, _ = render(dot_size=3.0, tone=0.15)
+    b, _ = render(dot_size=3.0, tone=0.15, pixel_scale=2.0, size=(320, 320))
+    na, nb = len(dots(a)) / a.size, len(dots(b)) / b.size
+    assert nb == pytest.approx(na / 4, rel=0.15)
+    assert b.mean() == pytest.approx(a.mean(), rel=0.1)
+    lab, n = ndimage.label(b > 0.5)
+    area = np.bincount(lab.ravel())[1:]
+    assert np.median(area) == pytest.approx(np.pi * 3.0**2, rel=0.25)
+
+
+def _radial_spectrum(p: np.ndarray, side: float, k_max: int = 48) -> np.ndarray:
+    """Radially averaged periodogram |sum exp(-2 pi i k.p / side)|^2 / n, rings k = 0..k_max-1."""
+    k = np.arange(-k_max, k_max + 1)
+    ex = np.exp(-2j * np.pi * np.outer(k, p[:, 0]) / side)     # separable in x and y
+    ey = np.exp(-2j * np.pi * np.outer(k, p[:, 1]) / side)
+    power = (np.abs(ey @ ex.T) ** 2 / len(p)).ravel()           # [ky, kx]
+    ky, kx = np.meshgrid(k, k, indexing="ij")
+    ring = np.hypot(kx.ravel(), ky.ravel()).round().astype(int)
+    return (np.bincount(ring, power) / np.bincount(ring))[:k_max]
+
+
+def _blue_noise(p: np.ndarray, side: float):
+    nn = cKDTree(p).query(p, k=2)[0][:, 1]
+    assert nn.min() >= 0.5 * nn.mean()
+    spec = _radial_spectrum(p, side)
+    peak = int(np.argmax(spec[1:])) + 1
+    uniform = _radial_spectrum(np.random.default_rng(0).uniform(0, side, p.shape), side)
+    assert peak > 3
+    assert spec[1:peak].sum() < uniform[1:peak].sum()             # the issue's criterion ...
+    low = slice(1, max(2, peak // 2))
+    assert spec[low].mean() < 0.5 * uniform[low].mean()            # ... and low frequencies well below
+
+
+def test_drawn_stipples_are_blue_noise(gl):
+    cam = testing.camera(BOUNDS, (240, 240), {"zoom": 1.0})
+    pts = stipple_points(cam, planes(), tone=0.2, dot_size=2.5, seed=1)[0]
+    _blue_noise(pts[np.all((pts >= 0) & (pts < 240), axis=1)], 240.0)
+    pts = stipple_points(cam, planes(), tone=0.15, dot_size=3.0, seed=1)[0]
+    pts = pts[np.all((pts >= 0) & (pts < 240), axis=1)]
+    ink, _ = render(tone=0.15, dot_size=3.0, size=(240, 240))
+    drawn = dots(ink)
+    assert len(drawn) == pytest.approx(len(pts), rel=0.05)       # the image shows these points
+
+
+@pytest.mark.parametrize("tau", [0.4, 1.0, 3.0, 10.0, 40.0])
+def test_the_point_set_is_blue_noise_on_every_level(tau):
+    ts = wang_tiles.tile_set(1)
+    side = float(np.sqrt(1500 / (wang_tiles.N_POINTS * tau * 0.6)))
+    p, t = wang_tiles.select_points(ts, (0.3, 0.2, 0.3 + side, 0.2 + side), tau, salt=5)
+    assert len(p) > 800 and t.max() <= tau * (1 + 1e-6)
+    _blue_noise(p - (0.3, 0.2), side)
+
+
+def test_more_density_only_adds_points():
+    ts = wang_tiles.tile_set(1)
+    rect = (-0.7, 0.4, 0.9, 1.6)
+    prev = None
+    for tau in (0.3, 0.9, 2.5, 6.0, 20.0):
+        p, _ = wang_tiles.select_points(ts, rect, tau, salt=9)
+        here = {tuple(x) for x in np.round(p, 9)}
+        if prev is not None:
+            assert prev <= here
+        prev = here
+
+
+def test_points_do_not_depend_on_the_view():
+    ts = wang_tiles.tile_set(1)
+    small, _ = wang_tiles.select_points(ts, (0.2, 0.2, 0.8, 0.8), 5.0, salt=2)
+    big, _ = wang_tiles.select_points(ts, (-2.0, -2.0, 3.0, 3.0), 5.0, salt=2)
+    inside = np.all((big >= 0.2) & (big < 0.8), axis=1)
+    assert {tuple(x) for x in np.round(small, 9)} == {tuple(x) for x in np.round(big[inside], 9)}
+
+
+def test_wang_tilings_match_along_every_edge():
+    ts = wang_tiles.tile_set(1)
+    i, j = np.meshgrid(np.arange(-8, 8), np.arange(-8, 8), indexing="ij")
+    for level in (0, 1, 3):
+        types = ts.tile_types(i.ravel(), j.ravel(), level, salt=4).reshape(i.shape)
+        n, e, s, w = (ts.colours[types][..., k] for k in range(4))
+        assert (e[:-1, :] == w[1:, :]).all()       # left tile's east edge = right tile's west edge
+        assert (n[:, :-1] == s[:, 1:]).all()       # lower tile's north edge = upper tile's south edge
+        assert len(np.unique(types)) > 8           # not one tile over and over
+
+
+def test_tile_set_is_built_deterministically_and_cached(tmp_path, monkeypatch):
+    a = wang_tiles.build_tile_set(3)
+    b = wang_tiles.build_tile_set(3)
+    for name in ("points", "t", "children", "table_tau", "table_density"):
+        assert np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True)
+    assert not np.array_equal(a.points, wang_tiles.tile_set(1).points)     # another seed, other tiles
+    monkeypatch.setenv("INKGRAPH_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(wang_tiles, "_MEMORY", {})
+    wang_tiles._save(a, tmp_path / f"wang_tiles_{wang_tiles._build_key()}_seed3.npz")
+    loaded = wang_tiles.tile_set(3)                                         # from the disk cache
+    assert np.array_equal(loaded.points, a.points) and np.array_equal(loaded.t, a.t, equal_nan=True)
+    assert wang_tiles.tile_set(3) is loaded                                 # then from memory
+
+
+def test_same_graph_and_view_give_the_same_stipples(gl):
+    a, _ = render(zoom=1.7, tone=0.25)
+    b, _ = render(zoom=1.7, tone=0.25)
+    assert np.array_equal(a, b) and a.sum() > 0
+    c, _ = render(zoom=1.7, tone=0.25, seed=2)
+    assert not np.array_equal(a, c)
+
+
+def test_impossible_dot_counts_are_refused():
+    cam = testing.camera(BOUNDS, (2000, 2000), {"zoom": 1.0})
+    with pytest.raises(ParamError, match=r"tone 0.6 with dot_size 0.5 needs about \d+ dots on a 2000x2000 frame"):
+        stipple_points(cam, planes(), tone=0.6, dot_size=0.5, seed=1)
