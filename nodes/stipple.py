@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import moderngl
 import numpy as np
@@ -20,14 +21,17 @@ TILE_MM = 128.0        # side of a level-0 Wang tile on the virtual plane, mm: f
 MAX_DOTS = 4_000_000   # per frame; beyond this the parameters are surely a mistake
 
 
-def stipple_points(camera: Camera, planes: PlanesData, tone: float, dot_size: float, seed: int) -> list[np.ndarray]:
+def stipple_points(camera: Camera, planes: PlanesData, tone: float, dot_size: float, seed: int, mask: np.ndarray | None = None) -> list[np.ndarray]:
     """The stipple centres of each plane in framebuffer pixels (GL: origin bottom left).
 
     Per plane, a virtual plane facing the viewer is placed through the cutting plane's
     point and tiled with recursive Wang tiles of `TILE_MM` (paper §3.3: placement in
     2D, no perspective distortion of spacing or dots).  The tiles in view and the
     recursion depth follow from the zoom; points are taken in rank order until the
-    density gives ``tone`` with dots of ``dot_size`` output pixels.
+    density gives ``tone`` with dots of ``dot_size`` output pixels.  With ``mask``
+    (the plane mask's labels, ``(H, W)`` uint8, GL row order: bottom row first), no
+    time is spent on tiles far from a plane's gray matter; the dots that can land
+    there are the same.
 
     Returns
     -------
@@ -54,9 +58,40 @@ def stipple_points(camera: Camera, planes: PlanesData, tone: float, dot_size: fl
         m = radius + 1.0   # dots just outside the frame reach into it
         rect = ((-m - ax) / tile_px, (-m - ay) / tile_px, (w + m - ax) / tile_px, (h + m - ay) / tile_px)
         tau = ts.tau_for_density(density_px * tile_px * tile_px)
-        pts, _ = select_points(ts, rect, tau, tiling_salt(seed, k))
+        where = None if mask is None else _BlockCover(mask == PlanesData.gray_code(k), ax, ay, tile_px)
+        pts, _ = select_points(ts, rect, tau, tiling_salt(seed, k), where)
         out.append(np.column_stack([ax + pts[:, 0] * tile_px, ay + pts[:, 1] * tile_px]))
     return out
+
+
+class _BlockCover:
+    """Whether a rectangle (level-0 tile units) touches any pixel of a boolean mask.
+
+    The mask is reduced to blocks of `BLOCK` pixels and queried through a summed-area
+    table, a handful of array operations for all tiles of a level at once.
+    """
+
+    BLOCK = 8
+
+    def __init__(self, on: np.ndarray, ax: float, ay: float, tile_px: float):
+        b = self.BLOCK
+        h, w = on.shape
+        hb, wb = -(-h // b), -(-w // b)
+        padded = np.zeros((hb * b, wb * b), bool)
+        padded[:h, :w] = on
+        blocks = padded.reshape(hb, b, wb, b).any(axis=(1, 3))
+        self.sat = np.zeros((hb + 1, wb + 1), np.int64)
+        self.sat[1:, 1:] = blocks.cumsum(0).cumsum(1)
+        self.ax, self.ay, self.tile_px, self.shape = ax, ay, tile_px, (hb, wb)
+
+    def __call__(self, x0, y0, x1, y1) -> np.ndarray:
+        b, hb, wb = self.BLOCK, *self.shape
+        bx0 = np.clip(np.floor((self.ax + x0 * self.tile_px) / b), 0, wb).astype(np.int64)
+        bx1 = np.clip(np.ceil((self.ax + x1 * self.tile_px) / b), 0, wb).astype(np.int64)
+        by0 = np.clip(np.floor((self.ay + y0 * self.tile_px) / b), 0, hb).astype(np.int64)
+        by1 = np.clip(np.ceil((self.ay + y1 * self.tile_px) / b), 0, hb).astype(np.int64)
+        s = self.sat
+        return (s[by1, bx1] - s[by0, bx1] - s[by1, bx0] + s[by0, bx0]) > 0
 
 
 def _anchor(camera: Camera, point, normal):
@@ -103,14 +138,21 @@ class Stipple(Node):
         tone: float = Field(0.2, ge=0.01, le=0.6, description="Ink coverage of the stippled gray matter, 0..1.")
         dot_size: float = Field(2.0, ge=0.5, le=32, description="Dot diameter in output pixels at 96 dpi.")
         seed: int = Field(1, ge=0, le=2**31 - 1, description="Builds the Wang tile set (cached); another seed, other dots.")
+        cull: bool = Field(True, description="Read the mask back to skip tiles far from gray matter (same dots, less CPU time).")
 
     def run(self, ctx, planes, mask):
         p = self.params
         cam = mask.camera or ctx.camera
         size = cam.size
-        points = stipple_points(cam, planes, p.tone, p.dot_size, p.seed)
-        ink = ctx.texture(size, 1, "f1")
+        t0 = time.perf_counter()
+        # the mask read back (bottom row first) lets the CPU skip tiles far from gray matter
+        labels = ctx.gpu.read_texture(mask.texture)[::-1, :, 0] if p.cull else None
+        t1 = time.perf_counter()
+        points = stipple_points(cam, planes, p.tone, p.dot_size, p.seed, labels)
         n = sum(len(a) for a in points)
+        #: what the last run did: for benchmarks and the editor's status line
+        self.last_run = {"readback_s": t1 - t0, "generate_s": time.perf_counter() - t1, "dots": n}
+        ink = ctx.texture(size, 1, "f1")
         with ctx.target([ink], clear=(0.0, 0.0, 0.0, 0.0)):
             if n:
                 data = np.zeros((n, 3), "f4")

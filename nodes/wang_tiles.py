@@ -340,7 +340,7 @@ def _tone_table(ts: TileSet) -> tuple[np.ndarray, np.ndarray]:
 
 
 # ------------------------------------------------------------ run-time choice
-def select_points(ts: TileSet, rect, tau_star: float, salt: int = 0) -> tuple[np.ndarray, np.ndarray]:
+def select_points(ts: TileSet, rect, tau_star: float, salt: int = 0, where=None) -> tuple[np.ndarray, np.ndarray]:
     """The points with density time up to ``tau_star`` inside ``rect``.
 
     Parameters
@@ -352,6 +352,10 @@ def select_points(ts: TileSet, rect, tau_star: float, salt: int = 0) -> tuple[np
         The density time of the view (see `TileSet.tau_for_density`).
     salt : int
         Picks one of many level-0 tilings (one per cutting plane).
+    where : callable, optional
+        ``where(x0, y0, x1, y1)`` (arrays, level-0 units) says which rectangles may
+        hold wanted points; tiles are skipped unless theirs, widened by 1.5 tiles,
+        does.  The points returned where it says yes are the same as without it.
 
     Returns
     -------
@@ -373,6 +377,14 @@ def select_points(ts: TileSet, rect, tau_star: float, salt: int = 0) -> tuple[np
         ii = np.arange(math.floor((x0 - margin) / size), math.floor((x1 + margin) / size) + 1)
         jj = np.arange(math.floor((y0 - margin) / size), math.floor((y1 + margin) / size) + 1)
         I, J = (a.ravel() for a in np.meshgrid(ii, jj, indexing="ij"))
+        if where is not None:
+            # a point's fate depends on the candidates within r of it (its own tile and
+            # the next ones) and on accepted coarser points within r, whose fates depend
+            # on theirs: one tile plus the sum of those radii, well under half a tile
+            use = where((I - 1.5) * size, (J - 1.5) * size, (I + 2.5) * size, (J + 2.5) * size)
+            I, J = I[use], J[use]
+            if len(I) == 0:
+                continue
         types = ts.tile_types(I, J, level, salt)
         t = ts.t[types]
         sel = (t >= t_lo) & (t <= t_hi)
@@ -435,13 +447,13 @@ def _near_coarse(acc_p, pos, r) -> np.ndarray:
     shape = np.ceil((hi - lo) / h).astype(np.int64) + 1
     cells = np.floor((coarse - lo) / h).astype(np.int64)
     flat = cells[:, 0] * shape[1] + cells[:, 1]
-    if len(np.unique(flat)) != len(flat):    # cannot happen while the rule holds; stay exact anyway
-        from scipy.spatial import cKDTree
+    grid = np.full(int(shape[0] * shape[1]), -1, np.int32)
+    grid[flat] = np.arange(len(coarse), dtype=np.int32)
+    if not np.array_equal(grid[flat], np.arange(len(coarse))):   # two in a cell: cannot happen
+        from scipy.spatial import cKDTree                         # while the rule holds; stay exact anyway
 
         d, _ = cKDTree(coarse).query(pos, k=1)
         return d < r
-    grid = np.full(shape[0] * shape[1], -1, np.int64)
-    grid[flat] = np.arange(len(coarse))
     c = np.floor((pos - lo) / h).astype(np.int64)
     base = c[:, 0] * shape[1] + c[:, 1]
     r2 = r * r
@@ -451,10 +463,10 @@ def _near_coarse(acc_p, pos, r) -> np.ndarray:
             if abs(ox) == 2 and abs(oy) == 2:
                 continue   # those cells lie at least r.max() away
             q = grid[base + (ox * shape[1] + oy)]
-            m = np.nonzero(q >= 0)[0]
+            m = np.flatnonzero(q >= 0)
             if len(m):
-                d2 = ((coarse[q[m]] - pos[m]) ** 2).sum(1)
-                hit[m[d2 < r2[m]]] = True
+                d = coarse[q[m]] - pos[m]
+                hit[m[d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] < r2[m]]] = True
     return hit
 
 

@@ -189,3 +189,19 @@ def test_impossible_dot_counts_are_refused():
     cam = testing.camera(BOUNDS, (2000, 2000), {"zoom": 1.0})
     with pytest.raises(ParamError, match=r"tone 0.6 with dot_size 0.5 needs about \d+ dots on a 2000x2000 frame"):
         stipple_points(cam, planes(), tone=0.6, dot_size=0.5, seed=1)
+
+
+def test_culling_by_the_mask_changes_no_dot(gl):
+    w, h = size = (320, 240)
+    yy, xx = np.mgrid[0:h, 0:w]
+    mask = np.zeros((h, w), np.uint8)
+    mask[(np.hypot(xx - 80, yy - 90) < 30) | ((xx > 290) & (yy > 210))] = GRAY0
+    for zoom, most in ((0.7, 1.0), (6.0, 0.7)):          # zoomed out the tiles are too big to skip any
+        cam = testing.camera(BOUNDS, size, {"zoom": zoom})
+        all_pts = stipple_points(cam, planes(), 0.2, 1.5, 1)[0]
+        culled = stipple_points(cam, planes(), 0.2, 1.5, 1, mask[::-1])[0]
+        assert len(culled) <= most * len(all_pts)
+        m = testing.texture(mask)
+        m.camera = cam
+        runs = [testing.read(testing.run_node(Stipple({"cull": c, "dot_size": 1.5}), camera=cam, planes=planes(), mask=m)["ink"]) for c in (False, True)]
+        assert runs[0].any() and np.array_equal(runs[0], runs[1])
