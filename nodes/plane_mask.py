@@ -64,15 +64,15 @@ class PlaneMask(Node):
         s = self.params.smooth
         if s <= 0:
             return volume
-        key = (id(volume.array), s)
-        if self._smoothed is None or self._smoothed[0] != key:
+        if self._smoothed is None or self._smoothed[0] is not volume.array or self._smoothed[1] != s:
             from scipy.ndimage import gaussian_filter
 
             if self._smoothed is not None:
-                self._smoothed[1].release()
+                self._smoothed[2].release()
             smoothed = gaussian_filter(volume.array, s, mode="nearest").astype(np.float32)
-            self._smoothed = (key, VolumeData(smoothed, volume.affine, volume.source))
-        return self._smoothed[1]
+            # the source array is held, so "is" cannot match a new array at a reused address
+            self._smoothed = (volume.array, s, VolumeData(smoothed, volume.affine, volume.source))
+        return self._smoothed[2]
 
     def run(self, ctx, planes, volume, segmentation=None, gbuffer=None):
         p = self.params

@@ -13,8 +13,11 @@ for the vertical edges.  Each tile holds a *progressive* point set of about
 points with ``t <= T`` are a blue-noise set of density ``N_POINTS * T``.  Points
 within `BAND` of an edge belong to a point set owned by that edge's colour and shared
 by the tiles on both sides, so any valid tiling is seamless (Cohen et al. 2003; Kopf
-et al. §3); the interior is filled around them with progressive best-candidate
-sampling.  Each tile also has a subdivision into 2x2 child tiles of the same set: a
+et al. §3).  The interior is filled around them by progressive dart throwing (the
+best of a batch of candidates), seeded with the edge sets' points just beyond the
+band so that the interior continues them without a seam; a last pass drops the few
+points that break the rule below, so no tile ever needs it inside.  Each tile also
+has a subdivision into 2x2 child tiles of the same set: a
 parent edge of colour ``c`` always splits into the same two child edge colours, so the
 children of a valid tiling form a valid tiling (Kopf et al. §4).
 
@@ -34,6 +37,9 @@ lies within ``r(tau)`` of it, ``r`` the Poisson-disk radius at that density.  Th
 looks only at lower ``tau``, so raising ``tau*`` (zooming in) only adds points: a shown
 point never moves and never disappears.  It is applied over the view plus a margin of
 one tile per level, so what a point's fate is does not depend on the view either.
+The rule drops about 40 % of the candidates of levels below the first; `TileSet`
+carries the density measured after it, and `TileSet.tau_for_density` turns a wanted
+density into ``tau*`` with it, so the tone is right on every level.
 """
 from __future__ import annotations
 
@@ -55,10 +61,10 @@ _GHOST = 0.08            # extra width the bands are made in
 HEX = math.sqrt(2.0 / math.sqrt(3.0))   # hexagonal spacing at unit density
 RULE_RADIUS = 0.55       # relative Poisson radius of the generation rule
 BUILD_RADIUS = 0.65      # ... and the radius the build aims for
-CANDIDATES = 24          # best-candidate tries per point
+CANDIDATES = 24          # candidates per batch of dart throwing
 _TABLE_RECT = (0.0, 0.0, 3.0, 3.0)      # where the tone table is measured, level-0 tiles
 _TABLE_TAU = 64.0                        # ... up to this density time (level 3)
-_VERSION = 1
+_VERSION = 1             # part of the build's random seed
 _MEMORY: dict[int, "TileSet"] = {}
 
 

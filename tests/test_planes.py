@@ -233,3 +233,18 @@ def test_the_preset_shows_a_cut_brain_with_stippled_gray_matter(gl):
     assert (img[gray] < 128).mean() > 0.05                     # stipples in the gray matter
     again = inkgraph.load(REPO / "graphs" / "fig07_stipple_gray_matter.json").render(size=size)[..., 0]
     assert np.array_equal(img, again)                          # the same graph and view, the same figure
+
+
+def test_smoothing_tests_the_volume_as_iso_extract_sees_it(gl, volumes):
+    from scipy.ndimage import gaussian_filter
+
+    t1, seg = volumes
+    bumpy = VolumeData(t1.array * (1 + 0.6 * np.sin(np.arange(t1.array.shape[1]) * 1.7))[None, :, None], t1.affine)
+    p = planes(((3.0, 0.0, 0.0), (-1.0, 0.0, 0.0)))
+    camera = cam(t1)
+    smooth = VolumeData(gaussian_filter(bumpy.array, 1.5, mode="nearest"), t1.affine)
+    gpu, _ = gpu_labels(camera, p, bumpy, seg, smooth=1.5)
+    assert (gpu == cpu_labels(camera, p, smooth, seg)).mean() >= 0.98
+    assert (gpu != cpu_labels(camera, p, bumpy, seg)).mean() > 0.02      # it did smooth
+    for v in (bumpy, smooth):
+        v.release()

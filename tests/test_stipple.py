@@ -205,3 +205,22 @@ def test_culling_by_the_mask_changes_no_dot(gl):
         m.camera = cam
         runs = [testing.read(testing.run_node(Stipple({"cull": c, "dot_size": 1.5}), camera=cam, planes=planes(), mask=m)["ink"]) for c in (False, True)]
         assert runs[0].any() and np.array_equal(runs[0], runs[1])
+
+
+def test_a_tile_of_the_frame_gets_the_same_dots():
+    from inkgraph.camera import make_camera
+    from inkgraph.view import View
+
+    view = View(zoom=2.0, azimuth=20, elevation=10)
+    full = make_camera(view, BOUNDS, (200, 160))
+    x, y, w, h = 120, 30, 60, 50                      # pixels, origin top left
+    part = make_camera(view, BOUNDS, (200, 160), tile=(x, y, w, h))
+    a = stipple_points(full, planes(), 0.2, 2.0, 1)[0]
+    b = stipple_points(part, planes(), 0.2, 2.0, 1)[0]
+    origin = np.array([x, 160 - y - h])                # the tile's lower left corner, GL pixels
+    inside = np.all((a >= origin) & (a < origin + (w, h)), axis=1)
+    b_in = b[np.all((b >= 0) & (b < (w, h)), axis=1)]
+    assert inside.sum() > 20
+    assert len(b_in) == inside.sum()
+    d, _ = cKDTree(a[inside] - origin).query(b_in)
+    assert d.max() < 1e-6
