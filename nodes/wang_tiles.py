@@ -392,12 +392,15 @@ def select_points(ts: TileSet, rect, tau_star: float, salt: int = 0, where=None)
             if len(I) == 0:
                 continue
         types = ts.tile_types(I, J, level, salt)
-        t = ts.t[types]
+        # times ascend within a tile: only the columns some tile needs are gathered
+        k0 = int(((ts.t < t_lo).sum(1)).min())
+        k1 = int(((ts.t <= t_hi).sum(1)).max())
+        t = ts.t[types, k0:k1]
         sel = (t >= t_lo) & (t <= t_hi)
         tile_of = np.nonzero(sel)[0]
         if len(tile_of) == 0:
             continue
-        local = ts.points[types][sel]
+        local = ts.points[types, k0:k1][sel]
         pos = (np.stack([I[tile_of], J[tile_of]], 1) + local) * size
         # ties (the same point of the same tile type in two places) are broken by position
         u = (_hash(I[tile_of], J[tile_of], salt + level, 3) >> np.uint64(11)).astype(np.float64) / 2.0**53
