@@ -1,11 +1,14 @@
 """inkgraph's built-in nodes, one technique per module (installed as ``inkgraph.nodes``)."""
 from .composite import Composite
+from .cutting_planes import CuttingPlanes
 from .fiber_render import FiberRender
 from .gbuffer import GBuffer
 from .halo import Halo
 from .hatch import HatchLayer
 from .iso_extract import IsoExtract
+from .plane_mask import PlaneMask
 from .ssao import SSAO
+from .stipple import Stipple
 from .streamlines_source import StreamlinesSource
 from .surface_source import SurfaceSource
 from .volume_source import VolumeSource
@@ -21,4 +24,7 @@ __all__ = [
     "FiberRender",
     "Halo",
     "Composite",
+    "CuttingPlanes",
+    "PlaneMask",
+    "Stipple",
 ]

@@ -17,9 +17,10 @@ MAX_LAYERS = 8
 
 
 class Composite(Node):
-    """Compose the figure: ink layers (hatching...) over paper, then the fibers.
+    """Compose the figure: ink layers (hatching...) over paper, the cut faces, their ink, then the fibers.
 
-    Fibers are depth-sorted against the surfaces of ``gbuffer`` (hidden ones stay
+    The order is paper §3.4's: hatching, the white cutting-plane faces (``cut``), the
+    stipples and contours on them (``cut_ink``), and the fibers on top.  Fibers are depth-sorted against the surfaces of ``gbuffer`` (hidden ones stay
     hidden, paper §3.4) or drawn see-through (paper Fig. 10).  ``style`` de-emphasises
     the context (paper §3.5): ``screen`` draws context marks in gray and fibers in
     black; ``print`` draws everything pure black on white; ``custom`` uses ``ink``.
@@ -29,6 +30,8 @@ class Composite(Node):
     view_dependent = True
     inputs = {
         "layers": Input("Mask", required=False, multiple=True, description="Context ink masks, drawn in link order."),
+        "cut": Input("Mask", required=False, description="PlaneMask's mask: its cut faces are painted in paper colour over the layers."),
+        "cut_ink": Input("Mask", required=False, multiple=True, description="Ink drawn after the cut faces (stipples, contours), in link order."),
         "fibers": Input("Texture", required=False, description="FiberRender's fibers."),
         "fiber_depth": Input("Texture", required=False, description="FiberRender's depth, for depth-sorted compositing."),
         "gbuffer": Input("GBuffer", required=False, description="The surfaces that may hide fibers."),
@@ -43,6 +46,14 @@ class Composite(Node):
         screen_gray: float = Field(0.55, ge=0, le=1, description="Gray level of context marks in style 'screen'.")
         fiber_ink: Vec3 = Field((0.0, 0.0, 0.0), description="Colour of the fibers' cores.")
 
+    @staticmethod
+    def _bind(ctx, layer, unit: int, linear: bool = True) -> int:
+        """Bind a layer to a texture unit (sampled linearly: it may be of another size)."""
+        if linear:
+            layer.texture.filter = (ctx.ctx.LINEAR, ctx.ctx.LINEAR)
+        layer.texture.use(unit)
+        return unit
+
     def context_ink(self) -> tuple[float, float, float]:
         p = self.params
         if p.style == "screen":
@@ -51,31 +62,36 @@ class Composite(Node):
             return (0.0, 0.0, 0.0)
         return tuple(p.ink)
 
-    def run(self, ctx, layers, fibers=None, fiber_depth=None, gbuffer=None):
+    def run(self, ctx, layers, cut=None, cut_ink=(), fibers=None, fiber_depth=None, gbuffer=None):
         p = self.params
-        sources = list(layers) + [x for x in (fibers,) if x is not None]
+        cut_ink = list(cut_ink or [])
+        sources = list(layers) + cut_ink + [x for x in (cut, fibers) if x is not None]
         cam = next((l.camera for l in sources if l.camera is not None), ctx.camera)
         size = cam.size if cam is not None else ctx.size
         img = ctx.texture(size, 4, "f1")
         binary = p.style == "print"
-        if len(layers) > MAX_LAYERS:
-            raise ParamError(f"{len(layers)} ink layers linked into 'layers'; Composite takes at most {MAX_LAYERS}")
+        for name, group in (("layers", layers), ("cut_ink", cut_ink)):
+            if len(group) > MAX_LAYERS:
+                raise ParamError(f"{len(group)} ink layers linked into {name!r}; Composite takes at most {MAX_LAYERS}")
         with ctx.target([img], clear=(*p.paper, 1.0)):
-            if layers:
-                prog = ctx.program("composite", {"BINARY": binary, "LAYERS": len(layers)})
-                for k, layer in enumerate(layers):
-                    layer.texture.filter = (ctx.ctx.LINEAR, ctx.ctx.LINEAR)
-                    layer.texture.use(k)
+            if layers or cut is not None or cut_ink:
+                prog = ctx.program("composite", {"BINARY": binary, "LAYERS": len(layers), "CUT": cut is not None, "CUT_LAYERS": len(cut_ink)})
+                units = iter(range(32))
+                ink_units = [self._bind(ctx, t, next(units)) for t in layers]
+                cut_unit = self._bind(ctx, cut, next(units), linear=False) if cut is not None else 0
+                cut_units = [self._bind(ctx, t, next(units)) for t in cut_ink]
                 ctx.gpu.set_uniforms(
                     prog,
                     u_size=(float(size[0]), float(size[1])),
                     u_ink=self.context_ink(),
                     u_paper=tuple(p.paper),
-                    t_ink=np.arange(len(layers), dtype="i4").tobytes(),
+                    t_ink=np.array(ink_units, "i4").tobytes(),
+                    t_cut=cut_unit,
+                    t_cut_ink=np.array(cut_units, "i4").tobytes(),
                 )
                 ctx.gpu.draw_fullscreen(prog)
-                for layer in layers:
-                    layer.texture.filter = (ctx.ctx.NEAREST, ctx.ctx.NEAREST)
+                for t in [*layers, *cut_ink] + ([cut] if cut is not None else []):
+                    t.texture.filter = (ctx.ctx.NEAREST, ctx.ctx.NEAREST)
             if fibers is not None:
                 fprog = ctx.program("composite_fibers")
                 fibers.texture.use(0)
@@ -97,3 +113,4 @@ class Composite(Node):
                 )
                 ctx.gpu.draw_fullscreen(fprog)
         return {"image": TextureData(img, cam)}
+
