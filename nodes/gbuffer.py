@@ -32,7 +32,7 @@ class GBuffer(Node):
     outputs = {"gbuffer": Output("GBuffer", "Positions (RGBA32F, id in w), normals (depth in w), depth.")}
 
     class Params(NodeParams):
-        pass
+        clip_objects: list[int] = Field(default_factory=list, description="Object ids the cutting planes clip; empty = all (a tumour can stay whole inside a cut brain).")
 
     def run(self, ctx, meshes, clip=None):
         cam = ctx.camera
@@ -64,7 +64,8 @@ class GBuffer(Node):
             for mesh in meshes:
                 if mesh.empty:
                     continue
-                ctx.gpu.set_uniforms(prog, u_object_id=float(mesh.object_id))
+                clipped = not self.params.clip_objects or mesh.object_id in self.params.clip_objects
+                ctx.gpu.set_uniforms(prog, u_object_id=float(mesh.object_id), u_clip_count=n_clip if clipped else 0)
                 vao = ctx.ctx.vertex_array(prog, [(mesh.buffer, "3f 3f", "a_position", "a_normal")])
                 vao.render(moderngl.TRIANGLES, vertices=mesh.n_vertices)
                 vao.release()
