@@ -1,0 +1,125 @@
+"""inkgraph against VTK on the same scene, in one run on one machine.
+
+    python benchmarks/inkgraph_vs_vtk.py [GRAPH] [--frames 10] [--size 935x888] [--ssaa N]
+        [--vtk-args "--peeling 1"]
+
+GRAPH defaults to the fig01 preset if present, else fig10 (brain with fibers), else
+hatched_brain.  Three measurements, each in its own process so that the two GL
+stacks never share one:
+
+1. inkgraph: the graph's figure over a camera orbit (azimuth steps of 360/FRAMES
+   after 2 warm-up frames, the figure read back each frame), at the graph's
+   supersampling unless ``--ssaa`` is given;
+2. and 3. ``vtk_compare.py`` scenes ``a`` (opaque surface, polylines) and ``b``
+   (translucent surface, tubes) of the same graph, size and orbit.
+
+Prints each measurement as a JSON line, then one line per ratio with its target
+(inkgraph >= 2x VTK a, >= 4x VTK b).  Needs VTK (``pip install -e .[bench]``).
+"""
+from __future__ import annotations
+
+import json
+import os
+import shlex
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from _common import arg, emit  # noqa: E402
+
+WARMUP = 2
+TARGETS = {"a": 2.0, "b": 4.0}
+
+
+def inkgraph_orbit(graph_path: Path, frames: int, size, ssaa: int | None) -> dict:
+    """Cold frame and orbit frame times of a graph's figure, in this process."""
+    import inkgraph
+    from inkgraph import Executor, FrameRequest
+    from _scene import orbit_view
+
+    graph = inkgraph.load(graph_path)
+    graph.check()
+    t = time.perf_counter()
+    ex = Executor(graph)
+    ex.render_array(FrameRequest.make(graph, size=size, ssaa=ssaa))
+    cold = time.perf_counter() - t
+    times = []
+    for i in range(-WARMUP, frames):
+        req = FrameRequest.make(graph, size=size, ssaa=ssaa, view=orbit_view(graph.view, i, frames))
+        t = time.perf_counter()
+        ex.render_array(req)
+        if i >= 0:
+            times.append(time.perf_counter() - t)
+    req = FrameRequest.make(graph, size=size, ssaa=ssaa)
+    ex.release()
+    med = statistics.median(times)
+    return {
+        "bench": "inkgraph_orbit",
+        "graph": graph_path.name,
+        "size": list(req.size),
+        "ssaa": req.ssaa,
+        "cold_s": cold,
+        "frames": frames,
+        "warmup": WARMUP,
+        "median_s": med,
+        "min_s": min(times),
+        "fps": 1.0 / med,
+        "gl_renderer": ex.runtime.renderer,
+    }
+
+
+def _child(args: list[str]) -> list[dict]:
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(HERE.parent), os.environ.get("PYTHONPATH", "")])))
+    out = subprocess.run([sys.executable, *args], env=env, capture_output=True, text=True)
+    if out.returncode != 0:
+        tail = out.stderr.strip().splitlines()[-1] if out.stderr.strip() else f"exit {out.returncode}"
+        raise SystemExit(f"error: {' '.join(args[:2])}: {tail}")
+    return [json.loads(line) for line in out.stdout.splitlines() if line.startswith("{")]
+
+
+def main() -> None:
+    from _scene import default_graph
+
+    args = [a for i, a in enumerate(sys.argv[1:], 1) if not a.startswith("--") and not sys.argv[i - 1].startswith("--")]
+    graph = Path(args[0]).resolve() if args else default_graph()
+    frames = arg("frames", 10)
+    size = arg("size", "")
+    ssaa = arg("ssaa", 0) or None
+    if "--inkgraph-orbit" in sys.argv:  # the child process of step 1
+        from inkgraph.executor import parse_size
+
+        print(json.dumps(inkgraph_orbit(graph, frames, parse_size(size) if size else None, ssaa)), flush=True)
+        return
+    common = [str(graph), "--frames", str(frames)] + (["--size", size] if size else [])
+    ink_args = [str(Path(__file__).resolve()), *common, "--inkgraph-orbit"] + (["--ssaa", str(ssaa)] if ssaa else [])
+    ink = _child(ink_args)[0]
+    emit(**ink)
+    vtk_args = [str(HERE / "vtk_compare.py"), *common, "--scenes", "a,b", *shlex.split(arg("vtk-args", ""))]
+    vtk = {r["scene"]: r for r in _child(vtk_args)}
+    for r in vtk.values():
+        emit(**r)
+    for scene, target in TARGETS.items():
+        v = vtk[scene]
+        ratio = ink["fps"] / v["fps"]
+        emit(
+            bench="inkgraph_vs_vtk",
+            graph=graph.name,
+            size=ink["size"],
+            inkgraph_ssaa=ink["ssaa"],
+            vtk_scene=scene,
+            inkgraph_fps=ink["fps"],
+            vtk_fps=v["fps"],
+            ratio=ratio,
+            target=target,
+            met=ratio >= target,
+            inkgraph_gl_renderer=ink["gl_renderer"],
+            vtk_gl_renderer=v.get("gl_renderer"),
+        )
+
+
+if __name__ == "__main__":
+    main()
