@@ -113,13 +113,18 @@ def main(argv: list[str]) -> int:
     if len(args) != 2:
         print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
         return 2
-    make_tractogram(
-        int(args[0]),
-        args[1],
-        seed=arg("seed", 0),
-        shift=arg("shift", 1.5),
-        noise=arg("noise", 0.15),
-    )
+    from inkgraph.errors import InkgraphError
+
+    try:
+        n = int(args[0])
+    except ValueError:
+        print(f"error: N {args[0]!r}: expected a whole number of streamlines", file=sys.stderr)
+        return 2
+    try:
+        make_tractogram(n, args[1], seed=arg("seed", 0), shift=arg("shift", 1.5), noise=arg("noise", 0.15))
+    except InkgraphError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -10,7 +10,8 @@ jitter, TRX float16) into a temporary folder, then measures each in a fresh proc
 ``cold_s``     the first frame of StreamlinesSource -> FiberRender: upload plus a frame;
 ``median_s``   an orbit frame (azimuth steps of 360/FRAMES after WARMUP frames),
                the fibers texture read back each frame;
-``peak_rss_mb``  the process's peak resident memory (``ru_maxrss``), GL driver included.
+``peak_rss_mb``  the process's peak resident memory (``ru_maxrss``), GL driver included;
+``inked_fraction``  pixels of line core in the last frame (a check that it drew).
 
 One JSON line per size.  Targets: 100 000 at >= 1 fps; 1 000 000 with peak memory < 4 GB.
 """
@@ -69,7 +70,7 @@ def measure(path: Path, size: tuple[int, int], frames: int, warmup: int = 2) -> 
         dt = time.perf_counter() - t
         if i >= 0:
             times.append(dt)
-    inked = float((img[..., 0] < 128).mean())
+    inked = float((img[..., 0] >= 128).mean())  # r: line core
     ex.release()
     med = statistics.median(times)
     return {

@@ -100,6 +100,8 @@ def test_make_tractogram_command_line(tmp_path):
     r = subprocess.run([sys.executable, str(BENCH / "make_tractogram.py"), "800", str(out)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert _read(out).n_streamlines == 800
+    bad = subprocess.run([sys.executable, str(BENCH / "make_tractogram.py"), "0", str(tmp_path / "x.trx")], capture_output=True, text=True)
+    assert (bad.returncode, bad.stderr.strip()) == (2, "error: N 0: must be at least 1")
 
 
 def _look_at(eye, center, up):
