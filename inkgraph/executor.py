@@ -71,6 +71,7 @@ class FrameRequest:
     stereo: str = "none"
     eye_separation: float = 0.0
     max_tile: int | None = None
+    threshold: float | None = None
 
     def __post_init__(self):
         w, h = self.size
@@ -97,6 +98,7 @@ class FrameRequest:
             stereo if stereo is not None else s.stereo,
             s.eye_separation,
             max_tile if max_tile is not None else s.max_tile,
+            s.threshold,
         )
 
     @property
@@ -436,6 +438,14 @@ class Executor:
         that overlap by the nodes' screen margins and equal the untiled image; stereo
         requests render both eyes through the same cache and combine them.
         """
+        if request.threshold is not None:
+            import dataclasses
+
+            img = self.render_array(dataclasses.replace(request, threshold=None), output)
+            gray = img[..., :3].astype(np.float32) @ np.array([0.299, 0.587, 0.114], np.float32)
+            out = np.full(img.shape[:2] + (4,), 255, np.uint8)
+            out[..., :3] = np.where(gray < request.threshold * 255, 0, 255).astype(np.uint8)[..., None]
+            return out
         if request.stereo == "anaglyph":
             return self._anaglyph(request, output)
         limit = min(self.runtime.max_texture_size, *self.runtime.max_viewport)

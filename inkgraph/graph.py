@@ -55,6 +55,7 @@ class RenderSettings(BaseModel):
     dpi: float = Field(96.0, gt=0, le=9600, description="Output resolution; mark sizes are given at 96 dpi.")
     stereo: Literal["none", "anaglyph"] = Field("none", description="Red-cyan anaglyph: left eye in red, right eye in cyan.")
     eye_separation: float = Field(0.0, ge=0, le=1000, description="Stereo: distance between the eyes, mm; 0 = 1/30 of the viewing distance.")
+    threshold: Optional[float] = Field(None, gt=0, lt=1, description="Print line art: after supersampling, pixels darker than this gray level become black, the rest white.")
     max_tile: Optional[int] = Field(None, ge=64, le=65536, description="Render in tiles of at most this many framebuffer pixels a side (default: the GPU's limit).")
 
 
