@@ -472,3 +472,14 @@ def test_text_values():
     assert parse_text_value("[1, 2]") == [1, 2]
     assert parse_text_value("abc") == "abc"
     assert format_text_value(None) == "" and format_text_value([1, 2]) == "[1, 2]"
+
+
+def test_ending_a_view_gesture_does_not_split_a_slider_drag(model):
+    model.set_view(coalesce=True, zoom=1.5)          # a wheel zoom, still open
+    model.set_param("hatch", "width", 2.0, coalesce=True)   # a slider drag starts
+    model.end_gesture(("view",))                     # the wheel's timer fires mid-drag
+    model.set_param("hatch", "width", 3.0, coalesce=True)
+    assert [c.label for c in model._undo[-2:]] == ["Change view", "Set hatch.width = 3.0"]
+    model.end_gesture()
+    model.set_param("hatch", "width", 4.0, coalesce=True)
+    assert model._undo[-1].label == "Set hatch.width = 4.0" and model._undo[-2].label == "Set hatch.width = 3.0"

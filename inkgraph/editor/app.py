@@ -128,6 +128,8 @@ class EditorApp:
         self._preview_wh = (0, 0)
         self._orbit_from: tuple[float, float] | None = None
         self._wheel_at = 0.0
+        self._mouse_up_since: float | None = None
+        self._mouse_up_frames = 0
         self._last_autosave = time.monotonic()
         self._after_guard: Callable | None = None
         self._file_dialogs: dict[tuple, int] = {}
@@ -1077,7 +1079,16 @@ class EditorApp:
                     self._positions[nid] = p
             if moved:
                 self.model.move_nodes(moved)
-            self.model.end_gesture()
+            # a drag ends once the button has stayed up for a moment: X events can lag
+            # a frame behind, and a slider's last value may arrive after the release
+            now = time.monotonic()
+            if self._mouse_up_since is None:
+                self._mouse_up_since, self._mouse_up_frames = now, 0
+            self._mouse_up_frames += 1
+            if self._mouse_up_frames >= 3 and now - self._mouse_up_since > 0.15:
+                self.model.end_gesture()
+        else:
+            self._mouse_up_since = None
         sel_tags = set(dpg.get_selected_nodes("ig_canvas"))
         sel = [n for n, t in self._nodes.items() if t in sel_tags]
         if sel != self._dpg_selection:
@@ -1199,7 +1210,7 @@ class EditorApp:
         self._poll_canvas()
         self._poll_orbit()
         if self._wheel_at and time.monotonic() - self._wheel_at > 0.4:
-            self.model.end_gesture()
+            self.model.end_gesture(("view",))
             self._wheel_at = 0.0
         if self.model.revision != self._synced_revision:
             self.sync()

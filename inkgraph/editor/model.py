@@ -360,9 +360,13 @@ class EditorModel:
         self._changed()
         return result
 
-    def end_gesture(self) -> None:
-        """Close the current drag: the next edit starts a new undo step."""
-        if self._undo:
+    def end_gesture(self, key: tuple | None = None) -> None:
+        """Close the current drag: the next edit starts a new undo step.
+
+        With ``key`` (``("view",)``...), only a gesture on that key is closed, so a
+        timer ending a wheel zoom cannot split a slider drag that began meanwhile.
+        """
+        if self._undo and (key is None or self._undo[-1].key == key):
             self._undo[-1].open = False
 
     @property
