@@ -29,15 +29,34 @@ def _parse_value(text: str) -> Any:
         return text
 
 
+def _is_path_param(graph, target: str) -> bool:
+    from .registry import default_registry
+
+    node_id, _, key = target.partition(".")
+    spec = graph.nodes.get(node_id)
+    reg = default_registry()
+    if spec is None or spec.type not in reg:
+        return False
+    field = reg.get(spec.type).Params.model_fields.get(key)
+    extra = field.json_schema_extra if field is not None else None
+    return isinstance(extra, dict) and extra.get("format") == "path"
+
+
 def _apply_sets(graph, sets: list[str]) -> None:
+    """Apply ``--set`` overrides; a relative data path given on the command line is
+    relative to the working directory (not to the graph file's folder)."""
     problems = []
     for item in sets or []:
         if "=" not in item:
             problems.append(f"--set {item!r}: expected NODE.PARAM=VALUE or view.KEY=VALUE")
             continue
         target, value = item.split("=", 1)
+        target = target.strip()
+        parsed = _parse_value(value)
+        if isinstance(parsed, str) and not parsed.startswith("builtin:") and _is_path_param(graph, target):
+            parsed = str(Path(parsed).expanduser().resolve())
         try:
-            graph.set_param(target.strip(), _parse_value(value))
+            graph.set_param(target, parsed)
         except GraphError as e:
             problems.extend(e.lines())
     if problems:

@@ -1,0 +1,40 @@
+"""The tutorial's commands, run in order on data made from the bundled dataset."""
+from __future__ import annotations
+
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+from inkgraph.resources import presets_root
+
+ROOT = Path(__file__).resolve().parent.parent
+TUTORIAL = ROOT / "docs" / "tutorial.md"
+
+
+def _commands() -> list[list[str]]:
+    blocks = re.findall(r"```sh\n(.*?)```", TUTORIAL.read_text(), flags=re.S)
+    return [shlex.split(line) for block in blocks for line in block.strip().splitlines() if line.strip()]
+
+
+def test_tutorial_commands_produce_its_figures(tmp_path):
+    (tmp_path / "graphs").symlink_to(presets_root())
+    (tmp_path / "scripts").symlink_to(ROOT / "scripts")
+    commands = _commands()
+    assert [c[0] for c in commands] == ["python", "inkgraph", "inkgraph", "inkgraph", "inkgraph"]
+    for cmd in commands:
+        argv = [sys.executable] + cmd[1:] if cmd[0] == "python" else [sys.executable, "-m", "inkgraph.cli"] + cmd[1:]
+        p = subprocess.run(argv, capture_output=True, text=True, cwd=tmp_path)
+        assert p.returncode == 0, f"{shlex.join(cmd)}\n{p.stderr}"
+    for name, size in (("my_in_situ.png", (935, 888)), ("my_view.png", (935, 888))):
+        img = np.asarray(Image.open(tmp_path / name).convert("L"))
+        assert img.shape == size[::-1] and (img < 128).mean() > 0.02
+    gray = np.asarray(Image.open(tmp_path / "my_view.png").convert("L"))
+    assert ((gray > 40) & (gray < 215)).mean() > 0.005          # screen style: gray context marks
+    tif = Image.open(tmp_path / "my_print.tif")
+    assert tif.size == (2400, 2400) and tif.mode == "1" and tif.info["compression"] == "group4"
+    assert round(tif.info["dpi"][0]) == 600
