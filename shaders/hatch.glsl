@@ -89,16 +89,6 @@ float distance_to_origin(vec3 p, vec3 n) {
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
     vec4 c = texelFetch(t_position, px, 0);
-    // Where the pixel and its four neighbours lie on one surface, d_p is locally linear
-    // and the neighbour test is evaluated exactly from its gradient g (central
-    // differences): a neighbour at offset o has d_p + g.o, so one lies below d_c iff
-    // (d_p - d_c) < r * max_j(-g.dir_j).  At object and silhouette edges the 8
-    // neighbours at radius r are fetched, as in the paper.
-    ivec2 hi = ivec2(u_size) - 1;
-    vec4 xp = texelFetch(t_position, min(px + ivec2(1, 0), hi), 0), xm = texelFetch(t_position, max(px - ivec2(1, 0), 0), 0);
-    vec4 yp = texelFetch(t_position, min(px + ivec2(0, 1), hi), 0), ym = texelFetch(t_position, max(px - ivec2(0, 1), 0), 0);
-    bool edge = xp.w != c.w || xm.w != c.w || yp.w != c.w || ym.w != c.w
-             || any(equal(px, ivec2(0))) || any(equal(px, hi));
     int id = int(c.w + 0.5);
     f_ink = 0.0;
 #if ALL_OBJECTS
@@ -109,12 +99,22 @@ void main() {
     float widen = 1.0;
 #if AO_GUIDED
     float ao = texture(t_ao, gl_FragCoord.xy / u_size).r;
-    if (ao >= u_lit) return;
+    if (ao >= u_lit) return;                  // well lit: no line (most of a surface)
     if (u_dark > 0.0) {
         float t = clamp((u_dark - ao) / u_dark, 0.0, 1.0);
         widen = 1.0 + u_dark_gain * t * t;     // very dark regions: lines grow until they merge
     }
 #endif
+    // Where the pixel and its four neighbours lie on one surface, d_p is locally linear
+    // and the neighbour test is evaluated exactly from its gradient g (central
+    // differences): a neighbour at offset o has d_p + g.o, so one lies below d_c iff
+    // (d_p - d_c) < r * max_j(-g.dir_j).  At object and silhouette edges the 8
+    // neighbours at radius r are fetched, as in the paper.
+    ivec2 hi = ivec2(u_size) - 1;
+    vec4 xp = texelFetch(t_position, min(px + ivec2(1, 0), hi), 0), xm = texelFetch(t_position, max(px - ivec2(1, 0), 0), 0);
+    vec4 yp = texelFetch(t_position, min(px + ivec2(0, 1), hi), 0), ym = texelFetch(t_position, max(px - ivec2(0, 1), 0), 0);
+    bool edge = xp.w != c.w || xm.w != c.w || yp.w != c.w || ym.w != c.w
+             || any(equal(px, ivec2(0))) || any(equal(px, hi));
     float ink = 1.0;
 #if HALO
     // near fibers the lines get thinner (and lighter): paper §3.4's halo in the context
