@@ -223,9 +223,9 @@ def test_example_manifest_matches_the_schema_and_plans():
     jobs = check_manifest(example)
     assert len(jobs) >= 6
     assert all(Path(j.output).parent.is_relative_to(example.parent) for j in jobs)
-    assert {Path(j.graph).name for j in jobs} == {"hatched_brain.json"}  # fig01.json once it exists
-    styles = {json.dumps([o for o in j.overrides if o[0].startswith("hatch.")]) for j in jobs}
-    assert len(styles) == 2
+    assert {Path(j.graph).name for j in jobs} == {"fig01_in_situ.json"}
+    styles = {dict(j.overrides).get("composite.style") for j in jobs}
+    assert styles == {"screen", "print"}
     code, out, _ = cli("schema", "--manifest")
     assert code == 0 and json.loads(out)["title"] == "inkgraph batch manifest"
 
