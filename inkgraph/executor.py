@@ -456,8 +456,33 @@ class Executor:
             return self._tiled(request, output, limit)
         out = output or self.graph.output
         value = self.render(request, [out] if out else None)[out or self.graph.output]
-        img = to_image(value, self.runtime, out)
-        return downsample(img, request.ssaa)
+        return self._read_back(value, out, request.ssaa)
+
+    def _read_back(self, value, name: str, ssaa: int) -> np.ndarray:
+        """The one read-back of a frame: RGBA8 images are resolved on the GPU first, so
+        only the output-size image crosses to the CPU; other outputs go through `to_image`."""
+        if isinstance(value, TextureData) and value.components == 4 and value.dtype == "f1":
+            tex = value.texture
+            if ssaa == 1:
+                return self.runtime.read_texture(tex)
+            w, h = tex.width // ssaa, tex.height // ssaa
+            prog = self.runtime.program("resolve", {"FACTOR": ssaa})
+            small = self.runtime.pool.acquire((w, h), 4, "f1")
+            try:
+                fbo = self.runtime.ctx.framebuffer(color_attachments=[small])
+                try:
+                    fbo.use()
+                    fbo.viewport = (0, 0, w, h)
+                    tex.use(0)
+                    self.runtime.set_uniforms(prog, t_image=0)
+                    self.runtime.draw_fullscreen(prog)
+                finally:
+                    self.runtime.bind_default()
+                    fbo.release()
+                return self.runtime.read_texture(small)
+            finally:
+                self.runtime.pool.release(small)
+        return downsample(to_image(value, self.runtime, name), ssaa)
 
     def screen_margin(self, request: FrameRequest) -> int:
         """Tile overlap: the sum of every node's screen margin, rounded up to a multiple
@@ -487,9 +512,9 @@ class Executor:
                 x1, y1 = min(fw, tx + cw + margin), min(fh, ty + ch + margin)
                 sub = dataclasses.replace(request, tile=(x0, y0, x1 - x0, y1 - y0))
                 out = output or self.graph.output
-                img = to_image(self.render(sub, [out])[out], self.runtime, out)
-                crop = img[ty - y0 : ty - y0 + ch, tx - x0 : tx - x0 + cw]
-                result[ty // s : (ty + ch) // s, tx // s : (tx + cw) // s] = downsample(crop, s)
+                img = self._read_back(self.render(sub, [out])[out], out, s)   # at output resolution
+                oy, ox = (ty - y0) // s, (tx - x0) // s
+                result[ty // s : (ty + ch) // s, tx // s : (tx + cw) // s] = img[oy : oy + ch // s, ox : ox + cw // s]
         return result
 
     def _anaglyph(self, request: FrameRequest, output: str | None) -> np.ndarray:
@@ -573,6 +598,8 @@ def to_image(value: Any, runtime: GPURuntime, name: str = "output") -> np.ndarra
             "pick an Image, Mask, Texture or GBuffer port"
         )
     a = runtime.read_texture(value.texture)
+    if a.shape[2] == 4 and a.dtype == np.uint8 and getattr(value, "display", "value") != "ink":
+        return a  # an RGBA8 image already
     if a.dtype == np.uint8:
         f = a.astype(np.float32) / 255.0
     else:
