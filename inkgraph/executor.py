@@ -20,11 +20,12 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
+import moderngl
 import networkx as nx
 import numpy as np
 
 from .camera import make_camera
-from .errors import DataWarning, GraphError, InkgraphError, ParamError
+from .errors import DataWarning, GPUError, GraphError, InkgraphError, ParamError
 from .graph import Graph, parse_endpoint
 from .gpu.runtime import GPURuntime, get_runtime
 from .node import Node
@@ -397,6 +398,14 @@ class Executor:
         except InkgraphError as e:
             _release_owned(self.runtime.pool, ctx._owned)
             raise _with_node(e, nid, cls.type_name) from None
+        except moderngl.Error as e:
+            # the driver refused an allocation or a call: out of GPU memory, most often
+            _release_owned(self.runtime.pool, ctx._owned)
+            msg = str(e).strip().splitlines()[0] if str(e).strip() else "OpenGL error"
+            raise GPUError(f"node {nid!r} ({cls.type_name}): the GPU refused the work ({msg}); try a smaller --size or --max-tile") from None
+        except MemoryError:
+            _release_owned(self.runtime.pool, ctx._owned)
+            raise GPUError(f"node {nid!r} ({cls.type_name}): out of memory; try a smaller --size or --max-tile") from None
         except BaseException:
             _release_owned(self.runtime.pool, ctx._owned)
             raise

@@ -20,6 +20,7 @@ def test_many_frames_hold_memory_and_gl_objects(write_graph, gl):
     doc = ball_graph()
     doc["nodes"][3]["params"]["half_resolution"] = True
     g = inkgraph.load(write_graph(doc))
+    live_before = gl.pool.live
     ex = Executor(g)
     census = None
     for i in range(150):
@@ -30,4 +31,4 @@ def test_many_frames_hold_memory_and_gl_objects(write_graph, gl):
     assert ex.gl_objects() == census
     assert _rss_mb() < rss * 1.10 + 5
     ex.release()
-    assert gl.pool.live == 0
+    assert gl.pool.live == live_before      # everything it held went back to the pool
