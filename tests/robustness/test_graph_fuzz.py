@@ -98,3 +98,28 @@ def test_a_huge_file_is_refused_before_parsing(tmp_path):
         f.write(b'"}')
     with pytest.raises(InkgraphError, match=r"too large for a graph file"):
         load_graph(p)
+
+
+@pytest.mark.parametrize(
+    "content,message",
+    [
+        (b'{"format_version": 2, "nodes": []}', "format_version 2 is newer than this inkgraph reads (1); upgrade inkgraph"),
+        (b'{"format_version": "1", "nodes": []}', "unsupported format_version '1' (this inkgraph reads version 1)"),
+        (b'{"nodes": []}', "missing 'format_version' (this inkgraph reads version 1)"),
+        (b'{"format_version": 1, "nodes": [{"id": "a", "type": "GBuffer"}, {"id": "a", "type": "SSAO"}]}', "node 'a': duplicate node id"),
+        (b'{"format_version": 1, "nodes": [], "title": "\xe9t\xe9"}', "not UTF-8 text (byte 0xe9 at offset 45)"),
+        (b'{"format_version": 1, "nodes": ' + b"[" * 50000 + b"]" * 50000 + b"}", "JSON nested too deeply"),
+    ],
+)
+def test_named_bad_graph_files(tmp_path, content, message):
+    p = tmp_path / "g.json"
+    p.write_bytes(content)
+    with pytest.raises(InkgraphError) as e:
+        load_graph(p)
+    assert any(message in line and str(p) in line for line in e.value.lines()), e.value.lines()
+
+
+def test_node_types_resolve_only_through_the_registry(tmp_path):
+    doc = {"format_version": 1, "nodes": [{"id": "x", "type": "builtins.eval", "params": {"path": "__import__('os')"}}]}
+    g = graph_from_dict(doc)
+    assert [str(p) for p in g.validate()] == ["node 'x': unknown node type 'builtins.eval'"]
