@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -12,6 +13,10 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 from inkgraph import InkgraphError
 from inkgraph.graphfile import graph_from_dict, load_graph
 from inkgraph.resources import presets_root
+
+# CI runs a few hundred examples per property; a longer run:
+#   INKGRAPH_FUZZ_EXAMPLES=20000 pytest tests/robustness/test_graph_fuzz.py
+SCALE = int(os.environ.get("INKGRAPH_FUZZ_EXAMPLES", "0")) or None
 
 PRESETS = [json.loads(p.read_text()) for p in sorted(presets_root().glob("*.json"))]
 
@@ -67,19 +72,19 @@ def mutated_presets(draw):
     return doc
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=SCALE or 400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mutated_presets())
 def test_mutated_presets_load_or_fail_clearly(doc):
     _check(doc)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=SCALE or 300, deadline=None)
 @given(json_values)
 def test_arbitrary_json_loads_or_fails_clearly(doc):
     _check(doc)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=SCALE or 200, deadline=None)
 @given(st.binary(max_size=300))
 def test_arbitrary_bytes_fail_clearly(tmp_path_factory, raw):
     p = tmp_path_factory.mktemp("fuzz") / "g.json"
