@@ -33,6 +33,10 @@ def test_tutorial_commands_produce_its_figures(tmp_path):
     for name, size in (("my_in_situ.png", (935, 888)), ("my_view.png", (935, 888))):
         img = np.asarray(Image.open(tmp_path / name).convert("L"))
         assert img.shape == size[::-1] and (img < 128).mean() > 0.02
+    # the figure the tutorial shows: the gallery's fig01, rendered from the bundled data
+    shown = np.asarray(Image.open(ROOT / "docs" / "gallery" / "fig01_in_situ.png").convert("L"))
+    mine = np.asarray(Image.open(tmp_path / "my_in_situ.png").convert("L"))
+    assert (np.abs(shown.astype(int) - mine.astype(int)) <= 8).mean() > 0.98
     gray = np.asarray(Image.open(tmp_path / "my_view.png").convert("L"))
     assert ((gray > 40) & (gray < 215)).mean() > 0.005          # screen style: gray context marks
     tif = Image.open(tmp_path / "my_print.tif")
