@@ -35,11 +35,7 @@ def _is_path_param(graph, target: str) -> bool:
     node_id, _, key = target.partition(".")
     spec = graph.nodes.get(node_id)
     reg = default_registry()
-    if spec is None or spec.type not in reg:
-        return False
-    field = reg.get(spec.type).Params.model_fields.get(key)
-    extra = field.json_schema_extra if field is not None else None
-    return isinstance(extra, dict) and extra.get("format") == "path"
+    return spec is not None and spec.type in reg and key in reg.get(spec.type).path_params()
 
 
 def _apply_sets(graph, sets: list[str]) -> None:

@@ -180,23 +180,9 @@ class RunContext:
         """A compiled program of ``shaders/NAME.glsl``; plugins pass their own shader ``root``."""
         return self.gpu.program(name, defines, root)
 
-    @contextmanager
     def target(self, color: list, depth=None, clear: tuple | None = None):
-        """Bind a framebuffer over ``color`` textures (and ``depth``) for drawing.
-
-        The framebuffer object is temporary: on exit the default framebuffer is bound
-        again and this one released, so no dangling binding is left behind.
-        """
-        fbo = self.ctx.framebuffer(color_attachments=color, depth_attachment=depth)
-        try:
-            fbo.use()
-            fbo.viewport = (0, 0, *fbo.size)
-            if clear is not None:
-                fbo.clear(*clear, depth=1.0)
-            yield fbo
-        finally:
-            self.gpu.bind_default()
-            fbo.release()
+        """Bind a temporary framebuffer over ``color`` textures (and ``depth``) for drawing."""
+        return self.gpu.target(color, depth, clear)
 
     def resolve_path(self, path: str):
         return resolve_path(path, self.base_dir)
@@ -478,16 +464,10 @@ class Executor:
             prog = self.runtime.program("resolve", {"FACTOR": ssaa})
             small = self.runtime.pool.acquire((w, h), 4, "f1")
             try:
-                fbo = self.runtime.ctx.framebuffer(color_attachments=[small])
-                try:
-                    fbo.use()
-                    fbo.viewport = (0, 0, w, h)
+                with self.runtime.target([small]):
                     tex.use(0)
                     self.runtime.set_uniforms(prog, t_image=0)
                     self.runtime.draw_fullscreen(prog)
-                finally:
-                    self.runtime.bind_default()
-                    fbo.release()
                 return self.runtime.read_texture(small)
             finally:
                 self.runtime.pool.release(small)

@@ -367,9 +367,7 @@ def _resolve_paths(graph: Graph, overrides: list, base_dir: Path, reg: NodeRegis
         nid, key = target.split(".", 1)
         spec = graph.nodes.get(nid)
         if isinstance(value, str) and spec is not None and spec.type in reg and not value.startswith(BUILTIN_PREFIX):
-            f = reg.get(spec.type).Params.model_fields.get(key)
-            extra = f.json_schema_extra if f is not None and isinstance(f.json_schema_extra, dict) else {}
-            if extra.get("format") == "path":
+            if key in reg.get(spec.type).path_params():
                 p = Path(value).expanduser()
                 value = str(p if p.is_absolute() else (base_dir / p).resolve())
         out.append((target, value))

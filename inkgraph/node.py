@@ -115,6 +115,15 @@ class Node:
         self.id = node_id or self.type_name
 
     @classmethod
+    def path_params(cls) -> tuple[str, ...]:
+        """Names of the parameters that hold data file paths (``format: path`` in their schema)."""
+        return tuple(
+            name
+            for name, f in cls.Params.model_fields.items()
+            if isinstance(f.json_schema_extra, dict) and f.json_schema_extra.get("format") == "path"
+        )
+
+    @classmethod
     def description(cls) -> str:
         """The first paragraph of the class docstring."""
         doc = inspect.getdoc(cls) or ""

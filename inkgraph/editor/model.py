@@ -198,8 +198,7 @@ class EditorModel:
     def _path_fields(self, type_name: str) -> list[str]:
         if type_name not in self.registry:
             return []
-        fields = self.registry.get(type_name).Params.model_fields
-        return [n for n, f in fields.items() if isinstance(f.json_schema_extra, dict) and f.json_schema_extra.get("format") == "path"]
+        return list(self.registry.get(type_name).path_params())
 
     def _rebase_paths(self, old: Path, new: Path) -> None:
         def fix(doc: dict) -> None:

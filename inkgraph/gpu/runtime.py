@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import threading
+from contextlib import contextmanager
 from pathlib import Path
 
 import moderngl
@@ -145,6 +146,24 @@ class GPURuntime:
             vao = self.ctx.vertex_array(program, [])
             self._empty_vao[program.glo] = vao
         return vao
+
+    @contextmanager
+    def target(self, color: list, depth=None, clear: tuple | None = None):
+        """Bind a temporary framebuffer over ``color`` textures (and ``depth``).
+
+        On exit the default framebuffer is bound again and this one released, so no
+        dangling binding is left behind.
+        """
+        fbo = self.ctx.framebuffer(color_attachments=color, depth_attachment=depth)
+        try:
+            fbo.use()
+            fbo.viewport = (0, 0, *fbo.size)
+            if clear is not None:
+                fbo.clear(*clear, depth=1.0)
+            yield fbo
+        finally:
+            self.bind_default()
+            fbo.release()
 
     def bind_default(self) -> None:
         """Bind the context's default framebuffer (never leave a released one bound)."""
