@@ -1,11 +1,11 @@
-"""Geometry helpers shared by nodes: marching cubes in world space, soup upload."""
+"""Geometry helpers shared by nodes: marching cubes in world space, mesh upload."""
 from __future__ import annotations
 
 import numpy as np
 
 from .ports import MeshData
 
-__all__ = ["marching_cubes_world", "vertex_normals", "mesh_to_gpu", "soup"]
+__all__ = ["marching_cubes_world", "vertex_normals", "mesh_to_gpu"]
 
 
 def marching_cubes_world(array: np.ndarray, affine: np.ndarray, level: float, step: int = 1):
@@ -45,17 +45,14 @@ def vertex_normals(verts: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
 
 
-def soup(verts: np.ndarray, faces: np.ndarray, normals: np.ndarray) -> np.ndarray:
-    """Interleave an indexed mesh into ``(3M, 6)`` float32 ``(x, y, z, nx, ny, nz)`` rows."""
-    return np.hstack([verts[faces].reshape(-1, 3), normals[faces].reshape(-1, 3)]).astype(np.float32)
-
-
 def mesh_to_gpu(ctx, verts: np.ndarray, faces: np.ndarray, normals: np.ndarray | None, object_id: int, name: str = "") -> MeshData:
-    """Upload an indexed mesh as a GPU triangle soup owned by ``ctx`` (a RunContext)."""
+    """Upload an indexed mesh, kept indexed, into buffers owned by ``ctx`` (a RunContext)."""
     if normals is None:
         normals = vertex_normals(verts, faces)
     if len(faces) == 0:
         return MeshData(ctx.buffer(reserve=24), 0, np.full((2, 3), np.nan), object_id, name)
-    data = soup(verts, faces, normals)
+    data = np.hstack([verts, normals]).astype(np.float32)
+    index = np.ascontiguousarray(faces, np.uint32)
     bounds = np.stack([verts.min(0), verts.max(0)])
-    return MeshData(ctx.buffer(data.tobytes()), len(data), bounds, object_id, name)
+    return MeshData(ctx.buffer(data.tobytes()), len(data), bounds, object_id, name,
+                    index=ctx.buffer(index.tobytes()), n_indices=index.size)

@@ -125,17 +125,27 @@ class VolumeData:
 
 @dataclass
 class MeshData:
-    """A triangle soup on the GPU, in world millimetres.
+    """A triangle mesh on the GPU, in world millimetres.
+
+    Indexed meshes (the scikit-image path, segmented surfaces, GIFTI) share each vertex
+    between its triangles: software rasterisers such as llvmpipe shade vertices on one
+    thread, so drawing 130 000 shared vertices instead of 780 000 soup corners halves the
+    G-buffer pass.  The compute-shader iso-surface is a soup (``index`` is None).
 
     Attributes
     ----------
     buffer : moderngl.Buffer
-        Interleaved float32 ``(x, y, z, nx, ny, nz)`` per vertex, three vertices a triangle.
+        Interleaved float32 ``(x, y, z, nx, ny, nz)`` per vertex.
     n_vertices : int
+        Vertices in ``buffer``.
     bounds : (2, 3) ndarray
         World-space bounds; ``nan`` for an empty mesh.
     object_id : int
         Identifier written into the G-buffer so downstream nodes can treat objects apart.
+    index : moderngl.Buffer or None
+        uint32 vertex indices, three a triangle; None for a soup (three vertices a triangle).
+    n_indices : int
+        Indices in ``index`` (0 for a soup).
     """
 
     buffer: Any
@@ -143,14 +153,36 @@ class MeshData:
     bounds: np.ndarray
     object_id: int = 1
     name: str = ""
+    index: Any = None
+    n_indices: int = 0
 
     @property
     def n_triangles(self) -> int:
-        return self.n_vertices // 3
+        return (self.n_indices if self.index is not None else self.n_vertices) // 3
 
     @property
     def empty(self) -> bool:
-        return self.n_vertices == 0
+        return self.n_triangles == 0
+
+    def triangles(self) -> np.ndarray:
+        """Read the mesh back as ``(M, 3, 6)`` float32 corners ``(x, y, z, nx, ny, nz)``."""
+        data = np.frombuffer(self.buffer.read(), np.float32)[: self.n_vertices * 6].reshape(-1, 6)
+        if self.index is None:
+            return data.reshape(-1, 3, 6)
+        idx = np.frombuffer(self.index.read(), np.uint32)[: self.n_indices]
+        return data[idx].reshape(-1, 3, 6)
+
+    def vertex_array(self, gl, program, *attributes: str):
+        """A vertex array drawing this mesh with ``program`` (position and normal attributes)."""
+        content = [(self.buffer, "3f 3f", *attributes)]
+        if self.index is None:
+            return gl.vertex_array(program, content)
+        return gl.vertex_array(program, content, index_buffer=self.index, index_element_size=4)
+
+    @property
+    def draw_count(self) -> int:
+        """Vertices a draw call of this mesh processes (indices when indexed)."""
+        return self.n_indices if self.index is not None else self.n_vertices
 
 
 @dataclass
@@ -316,7 +348,7 @@ PORT_TYPES: dict[str, PortType] = {
     t.name: t
     for t in (
         PortType("Volume", VolumeData, "A 3D scalar array with its voxel-to-world affine."),
-        PortType("Mesh", MeshData, "A GPU triangle soup in world millimetres."),
+        PortType("Mesh", MeshData, "A GPU triangle mesh (indexed or soup) in world millimetres."),
         PortType("Streamlines", StreamlinesData, "Polylines (fiber tracts) in world millimetres."),
         PortType("GBuffer", GBufferData, "32-bit float world positions, normals, depth and object ids of one view."),
         _TEXTURE,

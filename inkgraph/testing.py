@@ -37,7 +37,7 @@ class _Ctx(RunContext):
 
 
 def make_mesh(verts: np.ndarray, faces: np.ndarray, normals: np.ndarray | None = None, object_id: int = 1) -> MeshData:
-    """Upload an indexed mesh as a GPU triangle soup (kept until `release_all`)."""
+    """Upload an indexed mesh to the GPU (kept until `release_all`)."""
     ctx = _Ctx(None)
     mesh = mesh_to_gpu(ctx, np.asarray(verts, float), np.asarray(faces, np.int64), normals, object_id)
     _OWNED.extend(ctx._owned)

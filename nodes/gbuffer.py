@@ -66,8 +66,8 @@ class GBuffer(Node):
                     continue
                 clipped = not self.params.clip_objects or mesh.object_id in self.params.clip_objects
                 ctx.gpu.set_uniforms(prog, u_object_id=float(mesh.object_id), u_clip_count=n_clip if clipped else 0)
-                vao = ctx.ctx.vertex_array(prog, [(mesh.buffer, "3f 3f", "a_position", "a_normal")])
-                vao.render(moderngl.TRIANGLES, vertices=mesh.n_vertices)
+                vao = mesh.vertex_array(ctx.ctx, prog, "a_position", "a_normal")
+                vao.render(moderngl.TRIANGLES, vertices=mesh.draw_count)
                 vao.release()
             for i in range(n_clip):
                 ctx.ctx.disable_direct(_GL_CLIP_DISTANCE0 + i)

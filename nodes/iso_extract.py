@@ -30,7 +30,7 @@ def prefers_gpu(renderer: str) -> bool:
 
 
 class IsoExtract(Node):
-    """Extract the iso-surface of a volume as a GPU triangle soup.
+    """Extract the iso-surface of a volume as a GPU triangle mesh.
 
     Two paths that agree: marching cubes in a compute shader, or scikit-image's
     marching cubes on the CPU (the reference and fallback).  ``backend='auto'`` picks
@@ -41,7 +41,7 @@ class IsoExtract(Node):
 
     category = "Geometry"
     inputs = {"volume": Input("Volume", description="The scalar volume.")}
-    outputs = {"mesh": Output("Mesh", "Triangle soup in world mm with outward normals.")}
+    outputs = {"mesh": Output("Mesh", "Triangles in world mm with outward normals (indexed from scikit-image, a soup from the compute shader).")}
 
     class Params(NodeParams):
         threshold: float = Field(60.0, description="Iso-value: the surface separates values above from below.")

@@ -23,7 +23,7 @@ class SurfaceSource(Node):
     """
 
     category = "Sources"
-    outputs = {"mesh": Output("Mesh", "Triangle soup in world mm.")}
+    outputs = {"mesh": Output("Mesh", "Indexed triangles in world mm.")}
 
     class Params(NodeParams):
         path: str = Field("builtin:synthetic/skull_synthetic.nii.gz", min_length=1, description="GIFTI, FreeSurfer surface, or NIfTI/MGZ label volume.", json_schema_extra={"format": "path", "file_kinds": "surface"})

@@ -16,8 +16,7 @@ from conftest import sphere_volume
 
 
 def _triangles(mesh) -> np.ndarray:
-    data = np.frombuffer(mesh.buffer.read(), np.float32)[: mesh.n_vertices * 6]
-    return data.reshape(-1, 3, 6)
+    return mesh.triangles()
 
 
 def _compare(vol, threshold, voxel):

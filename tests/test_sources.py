@@ -92,7 +92,7 @@ def test_iso_surface_of_a_ball_is_a_sphere(gl, tmp_path):
     vol = testing.run_node(VolumeSource({"path": str(tmp_path / "ball.nii.gz")}))["volume"]
     mesh = testing.run_node(IsoExtract({"threshold": 50, "smooth": 0}), volume=vol)["mesh"]
     assert mesh.n_triangles > 1000
-    data = np.frombuffer(mesh.buffer.read(), np.float32).reshape(-1, 6)
+    data = mesh.triangles().reshape(-1, 6)
     r = np.linalg.norm(data[:, :3], axis=1)
     assert np.allclose(r, 28.0, atol=1.0)                       # 14 voxels of 2 mm
     outward = (data[:, :3] * data[:, 3:]).sum(1) / r
