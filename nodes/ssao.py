@@ -63,11 +63,10 @@ class SSAO(Node):
         w, h = cam.size
         out_size = ((w + 1) // 2, (h + 1) // 2) if p.half_resolution else (w, h)
         ao = ctx.texture(out_size, 1, "f1")
-        kernel = np.zeros((64, 3), "f4")
-        kernel[: p.samples] = ssao_kernel(p.samples)
-        with ctx.scratch(out_size, 1, "f1") as scratch:
+        kernel = ssao_kernel(p.samples)
+        with ctx.scratch(out_size, 2, "f2") as scratch:
             raw = scratch if p.denoise else ao
-            prog = ctx.program("ssao")
+            prog = ctx.program("ssao", {"WITH_DEPTH": p.denoise, "SAMPLES": p.samples})
             with ctx.target([raw]):
                 gbuffer.position.use(0)
                 gbuffer.normal.use(1)
@@ -82,7 +81,6 @@ class SSAO(Node):
                     u_radius=p.radius,
                     u_bias=p.bias,
                     u_intensity=p.intensity,
-                    u_samples=p.samples,
                     u_kernel=kernel.tobytes(),
                     u_rim=p.rim,
                     u_rim_power=p.rim_power,
@@ -93,13 +91,10 @@ class SSAO(Node):
                 blur = ctx.program("ssao_denoise")
                 with ctx.target([ao]):
                     raw.use(0)
-                    gbuffer.normal.use(1)
                     ctx.gpu.set_uniforms(
                         blur,
                         t_ao=0,
-                        t_normal=1,
                         u_size=(float(out_size[0]), float(out_size[1])),
-                        u_gsize=(float(w), float(h)),
                         u_depth_tolerance=p.radius,
                     )
                     ctx.gpu.draw_fullscreen(blur)

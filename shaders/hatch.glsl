@@ -89,6 +89,11 @@ float distance_to_origin(vec3 p, vec3 n) {
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
     vec4 c = texelFetch(t_position, px, 0);
+    // Screen derivatives over the 2x2 pixel quad, taken before any branch (they are
+    // undefined in divergent control flow).  They replace four neighbour fetches of the
+    // RGBA32F positions, which a software rasteriser pays for per texel.
+    vec3 dx = dFdx(c.xyz), dy = dFdy(c.xyz);
+    bool edge = dFdx(c.w) != 0.0 || dFdy(c.w) != 0.0;
     int id = int(c.w + 0.5);
     f_ink = 0.0;
 #if ALL_OBJECTS
@@ -105,16 +110,11 @@ void main() {
         widen = 1.0 + u_dark_gain * t * t;     // very dark regions: lines grow until they merge
     }
 #endif
-    // Where the pixel and its four neighbours lie on one surface, d_p is locally linear
-    // and the neighbour test is evaluated exactly from its gradient g (central
-    // differences): a neighbour at offset o has d_p + g.o, so one lies below d_c iff
-    // (d_p - d_c) < r * max_j(-g.dir_j).  At object and silhouette edges the 8
-    // neighbours at radius r are fetched, as in the paper.
-    ivec2 hi = ivec2(u_size) - 1;
-    vec4 xp = texelFetch(t_position, min(px + ivec2(1, 0), hi), 0), xm = texelFetch(t_position, max(px - ivec2(1, 0), 0), 0);
-    vec4 yp = texelFetch(t_position, min(px + ivec2(0, 1), hi), 0), ym = texelFetch(t_position, max(px - ivec2(0, 1), 0), 0);
-    bool edge = xp.w != c.w || xm.w != c.w || yp.w != c.w || ym.w != c.w
-             || any(equal(px, ivec2(0))) || any(equal(px, hi));
+    // Where the pixel and its quad neighbours lie on one surface, d_p is locally linear
+    // and the neighbour test is evaluated exactly from its screen gradient g: a neighbour
+    // at offset o has d_p + g.o, so one lies below d_c iff (d_p - d_c) < r * max_j(-g.dir_j).
+    // At object and silhouette edges the 8 neighbours at radius r are fetched, as in
+    // the paper.
     float ink = 1.0;
 #if HALO
     // near fibers the lines get thinner (and lighter): paper §3.4's halo in the context
@@ -141,8 +141,7 @@ void main() {
 #endif
         float r = u_radius / REACH * widen;
         if (!edge) {
-            vec2 g = 0.5 * vec2(distance_to_origin(xp.xyz, n) - distance_to_origin(xm.xyz, n),
-                                distance_to_origin(yp.xyz, n) - distance_to_origin(ym.xyz, n));
+            vec2 g = vec2(distance_to_origin(c.xyz + dx, n) - dist, distance_to_origin(c.xyz + dy, n) - dist);
             // max over the 8 directions of -g.dir, in closed form
             vec2 a = abs(g);
             float reach = max(max(a.x, a.y), (a.x + a.y) * 0.70710678);
