@@ -3,7 +3,7 @@
     python benchmarks/hatching_overhead.py [GRAPH] [--frames 10] [--size 935x888]
 
 Orbits the camera; times (a) the graph's figure and (b) its GBuffer output alone,
-each waited for with glFinish and not read back (a float G-buffer read back would
+taking turns at each camera position, each waited for with glFinish and not read back (a float G-buffer read back would
 cost more than the figure's 8-bit image).  Target: (a) <= 1.5 x (b).
 """
 from __future__ import annotations
@@ -23,17 +23,24 @@ from inkgraph.executor import parse_size  # noqa: E402
 from inkgraph.resources import presets_root  # noqa: E402
 
 
-def orbit(ex, graph, output, size, frames, ssaa):
-    times = []
+def orbit(executors, graph, outputs, size, frames, ssaa):
+    """Median frame time of each (executor, output) pair over one orbit, interleaved.
+
+    The pairs take turns at every camera position, so a slow spell of the machine
+    (a shared VM) falls on both alike; each has its own executor, so neither reuses
+    the other's cached G-buffer.
+    """
+    times = [[] for _ in executors]
     for i in range(frames + 1):
         view = graph.view.model_copy(update={"azimuth": graph.view.azimuth + 360.0 * i / frames})
         req = FrameRequest.make(graph, size=size, view=view, ssaa=ssaa)
-        t = time.perf_counter()
-        ex.render(req, [output])
-        ex.runtime.ctx.finish()
-        if i:  # the first frame warms up
-            times.append(time.perf_counter() - t)
-    return statistics.median(times)
+        for k, (ex, output) in enumerate(zip(executors, outputs)):
+            t = time.perf_counter()
+            ex.render(req, [output])
+            ex.runtime.ctx.finish()
+            if i:  # the first frame warms up
+                times[k].append(time.perf_counter() - t)
+    return [statistics.median(t) for t in times]
 
 
 def main() -> None:
@@ -43,10 +50,8 @@ def main() -> None:
     size = parse_size(arg("size", "935x888"))
     graph = inkgraph.load(path)
     gb = next(n for n, s in graph.nodes.items() if s.type == "GBuffer")
-    ex = Executor(graph)
     ssaa = graph.settings.ssaa
-    full = orbit(ex, graph, graph.output, size, frames, ssaa)
-    bare = orbit(ex, graph, f"{gb}.gbuffer", size, frames, ssaa)
+    full, bare = orbit([Executor(graph), Executor(graph)], graph, [graph.output, f"{gb}.gbuffer"], size, frames, ssaa)
     m = machine()
     emit(bench="hatching_overhead", graph=path.name, what="figure", size=list(size), ssaa=ssaa, median_s=full, fps=1 / full, **m)
     emit(bench="hatching_overhead", graph=path.name, what="bare_gbuffer", size=list(size), ssaa=ssaa, median_s=bare, fps=1 / bare, **m)

@@ -75,7 +75,9 @@ class Composite(Node):
                 raise ParamError(f"{len(group)} ink layers linked into {name!r}; Composite takes at most {MAX_LAYERS}")
         with ctx.target([img], clear=(*p.paper, 1.0)):
             if layers or cut is not None or cut_ink:
-                prog = ctx.program("composite", {"BINARY": binary, "LAYERS": len(layers), "CUT": cut is not None, "CUT_LAYERS": len(cut_ink)})
+                same = all(tuple(t.texture.size) == tuple(size) for t in [*layers, *cut_ink])
+                prog = ctx.program("composite", {"BINARY": binary, "LAYERS": len(layers), "CUT": cut is not None,
+                                                 "CUT_LAYERS": len(cut_ink), "SAME_SIZE": same})
                 units = iter(range(32))
                 ink_units = [self._bind(ctx, t, next(units)) for t in layers]
                 cut_unit = self._bind(ctx, cut, next(units), linear=False) if cut is not None else 0

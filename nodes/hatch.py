@@ -94,7 +94,7 @@ class HatchLayer(Node):
         mask = np.zeros(8, "u4")
         for i in p.objects or range(1, 256):
             mask[i >> 5] |= np.uint32(1 << (i & 31))
-        with ctx.target([ink]):
+        with ctx.target([ink], clear=(0.0, 0.0, 0.0, 0.0)):
             gbuffer.position.filter = (ctx.ctx.LINEAR, ctx.ctx.LINEAR)
             gbuffer.position.use(0)
             if guided:

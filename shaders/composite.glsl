@@ -15,6 +15,9 @@
 #ifndef CUT_LAYERS
 #define CUT_LAYERS 0
 #endif
+#ifndef SAME_SIZE
+#define SAME_SIZE 0
+#endif
 
 #if defined FRAGMENT_SHADER
 #if LAYERS > 0
@@ -40,17 +43,25 @@ float coverage(float a) {
 #endif
 }
 
+// Layers of the output's own size are read texel for texel: a software rasteriser pays
+// four fetches for a bilinear sample that lands on a texel centre anyway.
+#if SAME_SIZE
+#define INK(t) texelFetch(t, ivec2(gl_FragCoord.xy), 0).r
+#else
+#define INK(t) texture(t, uv).r
+#endif
+
 void main() {
     vec2 uv = gl_FragCoord.xy / u_size;
     vec3 color = u_paper;
 #if LAYERS > 0
-    for (int k = 0; k < LAYERS; ++k) color = mix(color, u_ink, coverage(texture(t_ink[k], uv).r));
+    for (int k = 0; k < LAYERS; ++k) color = mix(color, u_ink, coverage(INK(t_ink[k])));
 #endif
 #if CUT
     if (texelFetch(t_cut, ivec2(uv * vec2(textureSize(t_cut, 0))), 0).r > 0.5 / 255.0) color = u_paper;
 #endif
 #if CUT_LAYERS > 0
-    for (int k = 0; k < CUT_LAYERS; ++k) color = mix(color, u_ink, coverage(texture(t_cut_ink[k], uv).r));
+    for (int k = 0; k < CUT_LAYERS; ++k) color = mix(color, u_ink, coverage(INK(t_cut_ink[k])));
 #endif
     f_color = vec4(color, 1.0);
 }

@@ -59,10 +59,8 @@ uniform uint u_objects[8];      // 256-bit mask of object ids to hatch
 in vec2 v_uv;
 layout(location = 0) out float f_ink;
 
-// 8 directions; the radius is divided by the mean reach of 8 taps, (8/pi) sin(pi/8),
-// so that the drawn width equals u_radius on average over line angles.
-const vec2 DIRS[8] = vec2[8](vec2(1, 0), vec2(0.70710678, 0.70710678), vec2(0, 1), vec2(-0.70710678, 0.70710678),
-                             vec2(-1, 0), vec2(-0.70710678, -0.70710678), vec2(0, -1), vec2(0.70710678, -0.70710678));
+// The neighbourhood is 8 directions at radius r; r is divided by their mean reach,
+// (8/pi) sin(pi/8), so that the drawn width equals u_radius on average over line angles.
 const float REACH = 0.97449536;
 
 bool selected(int id) {
@@ -93,66 +91,75 @@ void main() {
     // undefined in divergent control flow).  They replace four neighbour fetches of the
     // RGBA32F positions, which a software rasteriser pays for per texel.
     vec3 dx = dFdx(c.xyz), dy = dFdy(c.xyz);
-    bool edge = dFdx(c.w) != 0.0 || dFdy(c.w) != 0.0;
+    bool edge_x = dFdx(c.w) != 0.0, edge_y = dFdy(c.w) != 0.0;
     int id = int(c.w + 0.5);
     f_ink = 0.0;
 #if ALL_OBJECTS
-    if (id == 0) return;
+    if (id == 0) discard;
 #else
-    if (id == 0 || !selected(id)) return;
+    if (id == 0 || !selected(id)) discard;
 #endif
     float widen = 1.0;
 #if AO_GUIDED
     float ao = texture(t_ao, gl_FragCoord.xy / u_size).r;
-    if (ao >= u_lit) return;                  // well lit: no line (most of a surface)
+    if (ao >= u_lit) discard;                 // well lit: no line (most of a surface)
     if (u_dark > 0.0) {
         float t = clamp((u_dark - ao) / u_dark, 0.0, 1.0);
         widen = 1.0 + u_dark_gain * t * t;     // very dark regions: lines grow until they merge
     }
 #endif
-    // Where the pixel and its quad neighbours lie on one surface, d_p is locally linear
-    // and the neighbour test is evaluated exactly from its screen gradient g: a neighbour
-    // at offset o has d_p + g.o, so one lies below d_c iff (d_p - d_c) < r * max_j(-g.dir_j).
-    // At object and silhouette edges the 8 neighbours at radius r are fetched, as in
-    // the paper.
     float ink = 1.0;
 #if HALO
     // near fibers the lines get thinner (and lighter): paper §3.4's halo in the context
     float halo = texture(t_halo, gl_FragCoord.xy / u_size).r;
     widen *= 1.0 - u_halo_thin * halo;
     ink = 1.0 - u_halo_fade * halo;
-    if (widen <= 0.02 || ink <= 0.0) return;
+    if (widen <= 0.02 || ink <= 0.0) discard;
 #endif
+    // At an object or silhouette edge the quad partner lies on another object (or the
+    // background): take the step to the neighbour on the other side instead, when that
+    // one is on this object; with neither, that axis adds no reach.
+    if (edge_x) {
+        int o = (px.x & 1) == 0 ? -1 : 1;
+        vec4 q = texelFetch(t_position, clamp(px + ivec2(o, 0), ivec2(0), ivec2(u_size) - 1), 0);
+        dx = q.w == c.w ? (q.xyz - c.xyz) : vec3(0.0);
+    }
+    if (edge_y) {
+        int o = (px.y & 1) == 0 ? -1 : 1;
+        vec4 q = texelFetch(t_position, clamp(px + ivec2(0, o), ivec2(0), ivec2(u_size) - 1), 0);
+        dy = q.w == c.w ? (q.xyz - c.xyz) : vec3(0.0);
+    }
 #if OCTAVES
     float unit = 0.5 * u_spacing;   // planes every d/2: even ones the coarse family, odd ones new
 #else
     float unit = u_spacing;
 #endif
+    // The paper's neighbour test, evaluated exactly from the screen gradient g of d_p
+    // (locally linear on one surface): a neighbour at offset o has d_p + g.o, so one of
+    // the 8 at radius r lies below d_c iff (d_p - d_c) < r * max_j(-g.dir_j).  Written
+    // as straight-line code: a software rasteriser runs every branch of a SIMD block.
+    bool hit = false;
+    float r = u_radius / REACH * widen;
     for (int k = 0; k < LAYERS; ++k) {
 #if AO_GUIDED
-        if (ao >= u_lit - float(k) * u_step) break;   // thresholds fall with k
+        bool on = ao < u_lit - float(k) * u_step;   // thresholds fall with k
+#else
+        bool on = true;
 #endif
         vec3 n = u_normals[k];
         float dist = distance_to_origin(c.xyz, n);
         float band = floor(dist / unit);
 #if OCTAVES
-        bool coarse = mod(band, 2.0) == 0.0;
-        if (!coarse && ink_hash(floor(c.xyz / (8.0 * u_spacing)) + vec3(float(k) * 7.0, band, 0.0)) >= u_blend) continue;
+        // odd planes (the half-spacing family) are drawn in a fraction u_blend of cells
+        on = on && (mod(band, 2.0) == 0.0
+                    || ink_hash(floor(c.xyz / (8.0 * u_spacing)) + vec3(float(k) * 7.0, band, 0.0)) < u_blend);
 #endif
-        float r = u_radius / REACH * widen;
-        if (!edge) {
-            vec2 g = vec2(distance_to_origin(c.xyz + dx, n) - dist, distance_to_origin(c.xyz + dy, n) - dist);
-            // max over the 8 directions of -g.dir, in closed form
-            vec2 a = abs(g);
-            float reach = max(max(a.x, a.y), (a.x + a.y) * 0.70710678);
-            if (dist - band * unit < r * reach) { f_ink = ink; return; }
-            continue;
-        }
-        for (int j = 0; j < 8; ++j) {
-            vec4 q = texture(t_position, (gl_FragCoord.xy + DIRS[j] * r) / u_size);
-            if (abs(q.w - c.w) > 0.01) continue;   // another object or the background
-            if (floor(distance_to_origin(q.xyz, n) / unit) < band) { f_ink = ink; return; }
-        }
+        vec2 g = vec2(distance_to_origin(c.xyz + dx, n) - dist, distance_to_origin(c.xyz + dy, n) - dist);
+        vec2 a = abs(g);   // max over the 8 directions of -g.dir, in closed form:
+        float reach = max(max(a.x, a.y), (a.x + a.y) * 0.70710678);
+        bool below = dist - band * unit < r * reach;
+        hit = hit || (on && below);
     }
+    f_ink = hit ? ink : 0.0;
 }
 #endif
