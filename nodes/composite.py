@@ -73,8 +73,10 @@ class Composite(Node):
         for name, group in (("layers", layers), ("cut_ink", cut_ink)):
             if len(group) > MAX_LAYERS:
                 raise ParamError(f"{len(group)} ink layers linked into {name!r}; Composite takes at most {MAX_LAYERS}")
-        with ctx.target([img], clear=(*p.paper, 1.0)):
-            if layers or cut is not None or cut_ink:
+        context = bool(layers or cut is not None or cut_ink)
+        # the context pass writes every pixel; only a fibers-only composite needs a clear
+        with ctx.target([img], clear=None if context else (*p.paper, 1.0)):
+            if context:
                 same = all(tuple(t.texture.size) == tuple(size) for t in [*layers, *cut_ink])
                 prog = ctx.program("composite", {"BINARY": binary, "LAYERS": len(layers), "CUT": cut is not None,
                                                  "CUT_LAYERS": len(cut_ink), "SAME_SIZE": same})
