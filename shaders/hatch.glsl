@@ -117,18 +117,11 @@ void main() {
     if (widen <= 0.02 || ink <= 0.0) discard;
 #endif
     // At an object or silhouette edge the quad partner lies on another object (or the
-    // background): take the step to the neighbour on the other side instead, when that
-    // one is on this object; with neither, that axis adds no reach.
-    if (edge_x) {
-        int o = (px.x & 1) == 0 ? -1 : 1;
-        vec4 q = texelFetch(t_position, clamp(px + ivec2(o, 0), ivec2(0), ivec2(u_size) - 1), 0);
-        dx = q.w == c.w ? (q.xyz - c.xyz) : vec3(0.0);
-    }
-    if (edge_y) {
-        int o = (px.y & 1) == 0 ? -1 : 1;
-        vec4 q = texelFetch(t_position, clamp(px + ivec2(0, o), ivec2(0), ivec2(u_size) - 1), 0);
-        dy = q.w == c.w ? (q.xyz - c.xyz) : vec3(0.0);
-    }
+    // background): that axis gives no gradient and adds no reach.  (Fetching the
+    // neighbour on the other side costs more than the rest of the shader on llvmpipe,
+    // which runs a masked branch for every pixel of its block.)
+    if (edge_x) dx = vec3(0.0);
+    if (edge_y) dy = vec3(0.0);
 #if OCTAVES
     float unit = 0.5 * u_spacing;   // planes every d/2: even ones the coarse family, odd ones new
 #else
