@@ -53,17 +53,17 @@ void main() {
     vec4 cp = u_proj * vec4(p, 1.0);
     mat3 frame = tbn * u_radius;
     vec4 c0 = u_proj * vec4(frame[0], 0.0), c1 = u_proj * vec4(frame[1], 0.0), c2 = u_proj * vec4(frame[2], 0.0);
+    vec3 fz = vec3(frame[0].z, frame[1].z, frame[2].z);   // eye z of the kernel's axes
     float occlusion = 0.0;
-    vec2 hi = u_size - 1.0;
-    // SAMPLES is compiled in: an unrolled loop with constant kernel indices
+    vec2 half_size = 0.5 * u_size, hi = u_size - 1.0;
+    // SAMPLES is compiled in: an unrolled loop with constant kernel indices, no branches
     for (int i = 0; i < SAMPLES; ++i) {
         vec3 k = u_kernel[i];
         vec4 clip = cp + c0 * k.x + c1 * k.y + c2 * k.z;
-        vec2 uv = clip.xy / clip.w * 0.5 + 0.5;
-        float inside = float(all(greaterThanEqual(uv, vec2(0.0))) && all(lessThan(uv, vec2(1.0))));
-        float scene_depth = texelFetch(t_normal, ivec2(clamp(uv * u_size, vec2(0.0), hi)), 0).w;
-        float sample_depth = clip.w;   // eye depth of the sample (perspective); orthographic below
-        if (u_proj[3][3] > 0.5) sample_depth = -(p.z + dot(vec3(frame[0].z, frame[1].z, frame[2].z), k));
+        vec2 at = clip.xy / clip.w * half_size + half_size;   // G-buffer pixel of the sample
+        float inside = float(all(greaterThanEqual(at, vec2(0.0))) && all(lessThan(at, u_size)));
+        float scene_depth = texelFetch(t_normal, ivec2(clamp(at, vec2(0.0), hi)), 0).w;
+        float sample_depth = -(p.z + dot(fz, k));   // eye depth of the sample
         float range = smoothstep(0.0, 1.0, u_radius / max(abs(-p.z - scene_depth), 1e-4));
         // background (cleared to depth 0) and samples off the frame occlude nothing
         occlusion += inside * float(scene_depth > 0.0 && scene_depth <= sample_depth - u_bias) * range;
