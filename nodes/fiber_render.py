@@ -59,6 +59,6 @@ class FiberRender(Node):
                 streamlines.segments.bind_to_storage_buffer(1)
                 ctx.ctx.enable(moderngl.DEPTH_TEST)
                 ctx.ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
-                ctx.gpu.fullscreen(prog).render(moderngl.TRIANGLE_STRIP, vertices=4, instances=streamlines.n_segments)
+                ctx.gpu.fullscreen(prog).render(moderngl.TRIANGLES, vertices=6 * streamlines.n_segments)
                 ctx.ctx.disable(moderngl.DEPTH_TEST)
         return {"fibers": TextureData(color, cam), "depth": TextureData(depth_out, cam)}

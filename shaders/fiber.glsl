@@ -18,12 +18,24 @@ out float v_eye_depth;
 
 vec3 point(uint i) { return vec3(pts[3u * i], pts[3u * i + 1u], pts[3u * i + 2u]); }
 
+#ifndef INSTANCED
+#define INSTANCED 0
+#endif
 void main() {
+#if INSTANCED
     uint i0 = seg[gl_InstanceID];
+    int corner = gl_VertexID;
+#else
+    // one draw of six vertices a segment (two triangles): a software rasteriser shades
+    // vertices eight at a time, and an instance of four would leave half the lanes idle
+    uint i0 = seg[gl_VertexID / 6];
+    const int CORNERS[6] = int[6](0, 1, 2, 2, 1, 3);
+    int corner = CORNERS[gl_VertexID % 6];
+#endif
     vec4 ea = u_view * vec4(point(i0), 1.0);
     vec4 eb = u_view * vec4(point(i0 + 1u), 1.0);
-    bool at_b = (gl_VertexID & 1) == 1;
-    float side = (gl_VertexID & 2) == 2 ? 1.0 : -1.0;
+    bool at_b = (corner & 1) == 1;
+    float side = (corner & 2) == 2 ? 1.0 : -1.0;
     vec4 ca = u_proj * ea, cb = u_proj * eb;
     vec2 half_size = 0.5 * u_size;
     vec2 d = cb.xy / cb.w * half_size - ca.xy / ca.w * half_size;
@@ -51,6 +63,9 @@ in float v_side;
 in float v_eye_depth;
 layout(location = 0) out vec4 f_fiber;   // r: ink, g: covered (core or halo)
 layout(location = 1) out float f_depth;  // eye depth of the line, mm
+// the halo only ever pushes depth back: with a LESS test the rasteriser may reject a
+// fragment on its interpolated depth before shading it (conservative depth, GL 4.2)
+layout(depth_greater) out float gl_FragDepth;
 void main() {
     float s = abs(v_side);
     bool core = s <= u_core;
