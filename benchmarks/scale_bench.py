@@ -9,11 +9,15 @@ jitter, TRX float16) into a temporary folder, then measures each in a fresh proc
 ``load_s``     reading the file (``inkgraph.readers.read_streamlines``, no cache);
 ``cold_s``     the first frame of StreamlinesSource -> FiberRender: upload plus a frame;
 ``median_s``   an orbit frame (azimuth steps of 360/FRAMES after WARMUP frames),
-               the fibers texture read back each frame;
+               the fibers texture read back each frame, at full detail (a final render);
+``preview_median_s``  the same orbit as interactive preview frames (the editor's):
+               FiberRender's level of detail draws ``preview_segments_drawn`` of the
+               ``segments``, whole streamlines evenly spread;
 ``peak_rss_mb``  the process's peak resident memory (``ru_maxrss``), GL driver included;
 ``inked_fraction``  pixels of line core in the last frame (a check that it drew).
 
-One JSON line per size.  Targets: 100 000 at >= 1 fps; 1 000 000 with peak memory < 4 GB.
+One JSON line per size.  Targets: 100 000 at >= 1 fps (reported for final and preview
+frames); 1 000 000 with peak memory < 4 GB.
 """
 from __future__ import annotations
 
@@ -62,17 +66,24 @@ def measure(path: Path, size: tuple[int, int], frames: int, warmup: int = 2) -> 
     ex = Executor(graph)
     ex.render_array(FrameRequest(size, graph.view))
     cold = time.perf_counter() - t
-    times = []
-    for i in range(-warmup, frames):
-        view = graph.view.model_copy(update={"azimuth": graph.view.azimuth + 360.0 * (i + 1) / frames})
-        t = time.perf_counter()
-        img = ex.render_array(FrameRequest(size, view))
-        dt = time.perf_counter() - t
-        if i >= 0:
-            times.append(dt)
-    inked = float((img[..., 0] >= 128).mean())  # r: line core
+
+    def orbit(preview: bool):
+        times = []
+        for i in range(-warmup, frames):
+            view = graph.view.model_copy(update={"azimuth": graph.view.azimuth + 360.0 * (i + 1) / frames})
+            t = time.perf_counter()
+            img = ex.render_array(FrameRequest(size, view, preview=preview))
+            dt = time.perf_counter() - t
+            if i >= 0:
+                times.append(dt)
+        return times, float((img[..., 0] >= 128).mean())  # r: line core
+
+    times, inked = orbit(False)
+    preview_times, preview_inked = orbit(True)
+    lines = ex.render(FrameRequest(size, graph.view), ["tracts.streamlines"])["tracts.streamlines"]
+    drawn = ex.node("fibers").drawn_segments(lines, preview=True)
     ex.release()
-    med = statistics.median(times)
+    med, pmed = statistics.median(times), statistics.median(preview_times)
     return {
         "streamlines": n,
         "points": points,
@@ -86,6 +97,11 @@ def measure(path: Path, size: tuple[int, int], frames: int, warmup: int = 2) -> 
         "min_s": min(times),
         "fps": 1.0 / med,
         "inked_fraction": inked,
+        "segments": lines.n_segments,
+        "preview_segments_drawn": drawn,
+        "preview_median_s": pmed,
+        "preview_fps": 1.0 / pmed,
+        "preview_inked_fraction": preview_inked,
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         "gl_renderer": rt.renderer,
     }
@@ -119,7 +135,7 @@ def main() -> None:
                 emit(bench="scale", streamlines=n, error=out.stderr.strip().splitlines()[-1] if out.stderr.strip() else f"exit {out.returncode}")
                 continue
             r = json.loads(out.stdout.strip().splitlines()[-1])
-            target = {"fps_target": 1.0, "fps_met": r["fps"] >= 1.0} if n == 100_000 else {}
+            target = {"fps_target": 1.0, "fps_met": r["fps"] >= 1.0, "preview_fps_met": r["preview_fps"] >= 1.0} if n == 100_000 else {}
             if n == 1_000_000:
                 target = {"peak_rss_target_mb": 4096, "peak_rss_met": r["peak_rss_mb"] < 4096}
             emit(bench="scale", make_s=made, **r, **target)

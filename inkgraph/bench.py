@@ -5,6 +5,7 @@ run.  Frame times include reading the figure back (which waits for the GPU).
 """
 from __future__ import annotations
 
+import dataclasses
 import platform
 import resource
 import statistics
@@ -85,7 +86,7 @@ def run_bench(graph: Graph, request: FrameRequest, frames: int = 20, param: str 
             times = []
             for i in range(frames):
                 view = request.view.model_copy(update={"azimuth": request.view.azimuth + 360.0 * (i + 1) / frames})
-                req = FrameRequest(request.size, view, request.ssaa, request.dpi)
+                req = dataclasses.replace(request, view=view)
                 t = time.perf_counter()
                 ex.render_array(req)
                 times.append(time.perf_counter() - t)
@@ -132,6 +133,7 @@ def run_bench(graph: Graph, request: FrameRequest, frames: int = 20, param: str 
         "graph": graph.title or "",
         "size": list(request.size),
         "ssaa": request.ssaa,
+        "preview": request.preview,
         "gl_renderer": renderer,
         "machine": f"{platform.node()} {platform.machine()} {platform.processor() or ''}".strip(),
         "cold": {"seconds": cold, "nodes": cold_nodes},
@@ -143,7 +145,7 @@ def run_bench(graph: Graph, request: FrameRequest, frames: int = 20, param: str 
 
 def format_report(r: dict) -> str:
     lines = [
-        f"graph {r['graph']!r} at {r['size'][0]}x{r['size'][1]} (ssaa {r['ssaa']}) on {r['gl_renderer']}",
+        f"graph {r['graph']!r} at {r['size'][0]}x{r['size'][1]} (ssaa {r['ssaa']}{', preview frames' if r.get('preview') else ''}) on {r['gl_renderer']}",
         f"cold render: {r['cold']['seconds']:.3f} s",
         f"orbit: {r['orbit']['fps']:.2f} fps (median {1000 * r['orbit']['median_s']:.1f} ms over {r['orbit']['frames']} frames)",
     ]

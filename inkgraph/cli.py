@@ -6,6 +6,7 @@ with no traceback and no output file; status 1 means a bug in inkgraph.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import warnings
@@ -158,6 +159,8 @@ def _cmd_bench(args) -> int:
 
     graph = _load(args.graph, args.set)
     request = _request(graph, args)
+    if args.preview:
+        request = dataclasses.replace(request, preview=True)
     graph.check()
     report = run_bench(graph, request, frames=args.frames, param=args.param)
     if args.json:
@@ -254,6 +257,7 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--frames", type=int, default=20, help="frames per measurement (default 20)")
     b.add_argument("--param", metavar="NODE.PARAM", help="numeric parameter to vary for the parameter-change timing")
     b.add_argument("--json", action="store_true")
+    b.add_argument("--preview", action="store_true", help="time interactive preview frames (the editor's level of detail) instead of final ones")
     frame_opts(b)
     b.set_defaults(func=_cmd_bench)
 

@@ -73,6 +73,7 @@ class FrameRequest:
     eye_separation: float = 0.0
     max_tile: int | None = None
     threshold: float | None = None
+    preview: bool = False   # an interactive frame: nodes may draw a level of detail
 
     def __post_init__(self):
         w, h = self.size
@@ -88,7 +89,7 @@ class FrameRequest:
             raise ParamError(f"stereo {self.stereo!r}: must be 'none' or 'anaglyph'")
 
     @classmethod
-    def make(cls, graph: Graph, size=None, view=None, ssaa=None, dpi=None, tile=None, stereo=None, max_tile=None) -> "FrameRequest":
+    def make(cls, graph: Graph, size=None, view=None, ssaa=None, dpi=None, tile=None, stereo=None, max_tile=None, preview: bool = False) -> "FrameRequest":
         s = graph.settings
         return cls(
             tuple(size if size is not None else s.size),
@@ -100,6 +101,7 @@ class FrameRequest:
             s.eye_separation,
             max_tile if max_tile is not None else s.max_tile,
             s.threshold,
+            preview,
         )
 
     @property
@@ -146,6 +148,11 @@ class RunContext:
         self.frame = frame
         self.base_dir = base_dir
         self._owned: list = []
+
+    @property
+    def preview(self) -> bool:
+        """An interactive frame (the editor's preview): a node may draw a level of detail."""
+        return self.frame.preview
 
     @property
     def size(self) -> tuple[int, int]:
@@ -281,7 +288,8 @@ class Executor:
         order = self._plan([n for n, _ in targets])
         keys = self._run_static(order, request)
         camera = self.camera_for(request, [n for n in order if not self._dynamic[n]])
-        cam_key = _camera_key(camera)
+        # a preview frame may be drawn with less detail: never reuse it for a final one
+        cam_key = _camera_key(camera) + ("|preview" if request.preview else "")
         for nid in order:
             if self._dynamic[nid]:
                 keys[nid] = self._run(nid, camera, request, keys, cam_key)

@@ -1,11 +1,11 @@
-"""Geometry helpers shared by nodes: marching cubes in world space, mesh upload."""
+"""Geometry helpers shared by nodes: marching cubes in world space, mesh and streamline upload."""
 from __future__ import annotations
 
 import numpy as np
 
-from .ports import MeshData
+from .ports import MeshData, StreamlinesData
 
-__all__ = ["marching_cubes_world", "vertex_normals", "mesh_to_gpu"]
+__all__ = ["marching_cubes_world", "vertex_normals", "mesh_to_gpu", "streamlines_to_gpu"]
 
 
 def marching_cubes_world(array: np.ndarray, affine: np.ndarray, level: float, step: int = 1):
@@ -56,3 +56,16 @@ def mesh_to_gpu(ctx, verts: np.ndarray, faces: np.ndarray, normals: np.ndarray |
     bounds = np.stack([verts.min(0), verts.max(0)])
     return MeshData(ctx.buffer(data.tobytes()), len(data), bounds, object_id, name,
                     index=ctx.buffer(index.tobytes()), n_indices=index.size)
+
+
+def streamlines_to_gpu(ctx, lines: StreamlinesData) -> StreamlinesData:
+    """Upload points and segment starts (in `StreamlinesData.preview_order`) for vertex pulling.
+
+    ``ctx`` is a RunContext (or anything with its ``buffer``); returns a copy of ``lines``
+    with ``buffer``, ``segments``, ``n_segments`` and ``segment_cuts`` set.
+    """
+    pts = lines.points if len(lines.points) else np.zeros((1, 3), np.float32)
+    buf = ctx.buffer(np.ascontiguousarray(pts, np.float32).tobytes())
+    starts, cuts = lines.segment_starts(lines.preview_order())
+    seg = ctx.buffer(starts.tobytes() if len(starts) else np.zeros(1, np.uint32).tobytes())
+    return StreamlinesData(lines.points, lines.offsets, lines.lengths, buf, lines.source, seg, len(starts), cuts)

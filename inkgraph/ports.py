@@ -201,8 +201,12 @@ class StreamlinesData:
         ``points`` uploaded once (float32 xyz, tightly packed), for vertex pulling.
     segments : moderngl.Buffer or None
         uint32 index of the first point of every segment (a point and the next one of
-        the same streamline), uploaded once.
+        the same streamline), uploaded once, streamline by streamline in the order of
+        `preview_order`.
     n_segments : int
+    segment_cuts : (S,) int64 ndarray or None
+        Segments in ``segments`` up to and including each streamline of that order, so
+        that a prefix of the buffer holding whole streamlines can be drawn.
     """
 
     points: np.ndarray
@@ -212,15 +216,32 @@ class StreamlinesData:
     source: str = ""
     segments: Any = None
     n_segments: int = 0
+    segment_cuts: Any = None
 
-    def segment_starts(self) -> np.ndarray:
-        """``(n_segments,)`` uint32: index of each segment's first point."""
-        if len(self.points) == 0:
-            return np.zeros(0, np.uint32)
-        last = np.zeros(len(self.points), bool)
-        ends = self.offsets + self.lengths - 1
-        last[ends[self.lengths > 0]] = True
-        return np.flatnonzero(~last).astype(np.uint32)
+    def preview_order(self) -> np.ndarray:
+        """A fixed shuffle of the streamline indices (the same for every file of that count).
+
+        Any prefix of it is an evenly spread subset of the bundles, which is what an
+        interactive preview with a segment budget draws.
+        """
+        return np.random.default_rng(0).permutation(len(self.lengths))
+
+    def segment_starts(self, order: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Index of each segment's first point, streamline by streamline in ``order``.
+
+        Returns
+        -------
+        starts : (n_segments,) uint32
+        cuts : (len(order),) int64
+            Segments up to and including each streamline of ``order``.
+        """
+        order = np.arange(len(self.lengths)) if order is None else np.asarray(order)
+        counts = np.maximum(self.lengths[order] - 1, 0).astype(np.int64)
+        cuts = np.cumsum(counts)
+        total = int(cuts[-1]) if len(cuts) else 0
+        # the k-th segment of a streamline starts at its offset + k
+        first = np.repeat(self.offsets[order].astype(np.int64) - (cuts - counts), counts)
+        return (first + np.arange(total, dtype=np.int64)).astype(np.uint32), cuts
 
     @property
     def n_streamlines(self) -> int:

@@ -15,9 +15,9 @@ import numpy as np
 from .camera import make_camera
 from .executor import FrameRequest, RunContext, _release_owned
 from .gpu.runtime import GPURuntime, get_runtime
-from .meshes import mesh_to_gpu
+from .meshes import mesh_to_gpu, streamlines_to_gpu
 from .node import Node
-from .ports import Camera, MeshData, TextureData
+from .ports import Camera, MeshData, StreamlinesData, TextureData
 from .view import View
 
 __all__ = ["runtime", "make_mesh", "quad", "uv_sphere", "camera", "run_node", "read", "texture", "release_all"]
@@ -31,9 +31,9 @@ def runtime() -> GPURuntime:
 
 
 class _Ctx(RunContext):
-    def __init__(self, camera: Camera | None, size=(128, 128), node_id="test"):
+    def __init__(self, camera: Camera | None, size=(128, 128), node_id="test", preview: bool = False):
         cam_size = camera.size if camera is not None else size
-        super().__init__(runtime(), node_id, camera, FrameRequest(tuple(cam_size), View()))
+        super().__init__(runtime(), node_id, camera, FrameRequest(tuple(cam_size), View(), preview=preview))
 
 
 def make_mesh(verts: np.ndarray, faces: np.ndarray, normals: np.ndarray | None = None, object_id: int = 1) -> MeshData:
@@ -42,6 +42,17 @@ def make_mesh(verts: np.ndarray, faces: np.ndarray, normals: np.ndarray | None =
     mesh = mesh_to_gpu(ctx, np.asarray(verts, float), np.asarray(faces, np.int64), normals, object_id)
     _OWNED.extend(ctx._owned)
     return mesh
+
+
+def make_streamlines(lines: list) -> StreamlinesData:
+    """Upload polylines (each an ``(n, 3)`` array, world mm) for FiberRender (kept until `release_all`)."""
+    pts = np.concatenate([np.asarray(l, np.float32).reshape(-1, 3) for l in lines]) if lines else np.zeros((0, 3), np.float32)
+    lengths = np.array([len(l) for l in lines], np.int64)
+    offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64) if len(lines) else np.zeros(0, np.int64)
+    ctx = _Ctx(None)
+    out = streamlines_to_gpu(ctx, StreamlinesData(pts, offsets, lengths))
+    _OWNED.extend(ctx._owned)
+    return out
 
 
 def quad(center=(0.0, 0.0, 0.0), normal=(-1.0, 0.0, 0.0), half: float = 50.0, object_id: int = 1) -> MeshData:
@@ -76,9 +87,9 @@ def camera(bounds: list, size=(128, 128), view: View | dict | None = None, pixel
     return make_camera(view or View(), bounds, tuple(size), pixel_scale)
 
 
-def run_node(node: Node, camera: Camera | None = None, size=(128, 128), **inputs: Any) -> dict:
-    """Run one node on inputs made in a test; its allocations live until `release_all`."""
-    ctx = _Ctx(camera, size, node.id)
+def run_node(node: Node, camera: Camera | None = None, size=(128, 128), preview: bool = False, **inputs: Any) -> dict:
+    """Run one node on inputs made in a test (``preview``: as an interactive frame); its allocations live until `release_all`."""
+    ctx = _Ctx(camera, size, node.id, preview)
     try:
         out = node.run(ctx, **inputs)
     finally:

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import moderngl
+import numpy as np
 from pydantic import Field
 
 from inkgraph.node import Input, Node, NodeParams, Output
@@ -17,7 +18,8 @@ class FiberRender(Node):
     in depth with the distance from the core: a line cuts a gap into lines behind it
     but not into lines at about its own depth, so dense bundles stay dark.  Lines thin
     with depth (depth cueing).  The strips are built in the vertex shader from the
-    points on the GPU; nothing is done per streamline on the CPU per frame.
+    points on the GPU; nothing is done per streamline on the CPU per frame.  Interactive
+    previews may draw a level of detail (``preview_segments``); final renders draw all.
     """
 
     category = "Fibers"
@@ -33,6 +35,24 @@ class FiberRender(Node):
         core: float = Field(0.4, gt=0, le=1, description="Fraction of the width that is ink.")
         halo_depth: float = Field(4.0, ge=0, le=200, description="How far back (mm) the halo's edge is pushed: larger separates more.")
         depth_cue: float = Field(0.4, ge=0, lt=1, description="Fraction of the width lost at the far end of the scene.")
+        preview_segments: int = Field(
+            400_000, ge=0, le=1_000_000_000,
+            description="Level of detail: an interactive preview (the editor) draws at most this many segments, "
+            "whole streamlines evenly spread over the bundles, the same ones every frame; 0 = all. "
+            "Final renders draw every streamline.",
+        )
+
+    def drawn_segments(self, streamlines, preview: bool) -> int:
+        """Segments this frame draws: all, or in a preview the whole streamlines within budget.
+
+        The segment buffer is ordered streamline by streamline in a fixed shuffle
+        (`StreamlinesData.preview_order`), so a prefix is an even subset.
+        """
+        n, budget = streamlines.n_segments, self.params.preview_segments
+        if not preview or budget == 0 or n <= budget or streamlines.segment_cuts is None:
+            return n
+        k = int(np.searchsorted(streamlines.segment_cuts, budget, side="right"))
+        return int(streamlines.segment_cuts[k - 1]) if k else 0
 
     def run(self, ctx, streamlines):
         cam = ctx.camera
@@ -59,6 +79,6 @@ class FiberRender(Node):
                 streamlines.segments.bind_to_storage_buffer(1)
                 ctx.ctx.enable(moderngl.DEPTH_TEST)
                 ctx.ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
-                ctx.gpu.fullscreen(prog).render(moderngl.TRIANGLES, vertices=6 * streamlines.n_segments)
+                ctx.gpu.fullscreen(prog).render(moderngl.TRIANGLES, vertices=6 * self.drawn_segments(streamlines, ctx.preview))
                 ctx.ctx.disable(moderngl.DEPTH_TEST)
         return {"fibers": TextureData(color, cam), "depth": TextureData(depth_out, cam)}

@@ -1,12 +1,11 @@
 """`StreamlinesSource`: fiber tracts from .trk, .tck (nibabel) or .trx (trx-python)."""
 from __future__ import annotations
 
-import numpy as np
 from pydantic import Field
 
 from inkgraph.errors import DataError
+from inkgraph.meshes import streamlines_to_gpu
 from inkgraph.node import Node, NodeParams, Output
-from inkgraph.ports import StreamlinesData
 from inkgraph.readers import file_token, read_streamlines
 
 __all__ = ["StreamlinesSource"]
@@ -35,9 +34,4 @@ class StreamlinesSource(Node):
         return file_token(ctx.resolve_path(self.params.path))
 
     def run(self, ctx):
-        s = read_streamlines(ctx.resolve_path(self.params.path))
-        pts = s.points if len(s.points) else np.zeros((1, 3), np.float32)
-        buf = ctx.buffer(np.ascontiguousarray(pts, np.float32).tobytes())
-        starts = s.segment_starts()
-        seg = ctx.buffer(starts.tobytes() if len(starts) else np.zeros(1, np.uint32).tobytes())
-        return {"streamlines": StreamlinesData(s.points, s.offsets, s.lengths, buf, s.source, seg, len(starts))}
+        return {"streamlines": streamlines_to_gpu(ctx, read_streamlines(ctx.resolve_path(self.params.path)))}

@@ -175,6 +175,13 @@ def test_bench_json(capsys, write_graph, gl):
     assert r["param_change"]["param"] == "hatch.spacing"
     assert set(r["param_change"]["nodes"]) == {"hatch", "out"}
     assert "llvmpipe" in r["gl_renderer"] or r["gl_renderer"]
+    assert r["preview"] is False
+
+
+def test_bench_times_preview_frames_on_request(capsys, write_graph, gl):
+    code, out, err = run(capsys, "bench", write_graph(ball_graph()), "--size", "64x48", "--frames", "2", "--preview")
+    assert code == 0, err
+    assert out.splitlines()[0].startswith("graph ") and "(ssaa 1, preview frames)" in out.splitlines()[0]
 
 
 def test_the_process_exits_2_without_a_traceback(tmp_path):

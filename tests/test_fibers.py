@@ -12,16 +12,7 @@ SIZE = (160, 160)
 
 
 def _lines(lines: list[np.ndarray]) -> StreamlinesData:
-    rt = testing.runtime()
-    pts = np.concatenate(lines).astype(np.float32)
-    lengths = np.array([len(l) for l in lines])
-    offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])
-    s = StreamlinesData(pts, offsets, lengths)
-    starts = s.segment_starts()
-    buf = rt.ctx.buffer(pts.tobytes())
-    seg = rt.ctx.buffer(starts.tobytes() if len(starts) else bytes(4))
-    testing._OWNED.extend([("obj", buf), ("obj", seg)])
-    return StreamlinesData(pts, offsets, lengths, buf, "", seg, len(starts))
+    return testing.make_streamlines(lines)
 
 
 def _cross(depth_gap: float, halo_depth=6.0):
@@ -77,6 +68,64 @@ def test_no_streamlines_draw_nothing(gl):
     cam = testing.camera([np.array([[-1, -1, -1], [1, 1, 1.0]])], (32, 32))
     out = testing.run_node(FiberRender(), camera=cam, streamlines=s)
     assert testing.read(out["fibers"]).max() == 0
+
+
+def test_segments_are_ordered_by_whole_streamlines_in_a_fixed_shuffle():
+    rng = np.random.default_rng(3)
+    lengths = rng.integers(1, 7, 30)
+    offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    s = StreamlinesData(rng.normal(size=(lengths.sum(), 3)).astype(np.float32), offsets, lengths)
+    plain, _ = s.segment_starts()
+    order = s.preview_order()
+    assert sorted(order) == list(range(30)) and list(order) != list(range(30))
+    assert list(order) == list(s.preview_order())                        # the same every time
+    starts, cuts = s.segment_starts(order)
+    assert sorted(starts) == sorted(plain)
+    expected = []
+    for k, j in enumerate(order):                                         # each prefix: whole streamlines
+        expected += list(range(offsets[j], offsets[j] + lengths[j] - 1))
+        assert list(starts[: cuts[k]]) == expected
+
+
+def _rows(ink: np.ndarray) -> int:
+    """Separate horizontal lines in an ink image."""
+    inked = ink.any(axis=1)
+    return int((inked[1:] & ~inked[:-1]).sum() + inked[0])
+
+
+def test_a_preview_draws_a_budget_of_whole_streamlines_spread_over_the_bundle(gl):
+    t = np.linspace(-40, 40, 10)                                          # 9 segments a line
+    lines = [np.stack([np.zeros_like(t), t, np.full_like(t, z)], 1) for z in np.linspace(-38, 38, 20)]
+    s = _lines(lines)
+    cam = testing.camera([s.bounds], (200, 200), {"projection": "orthographic"})
+    node = FiberRender({"width": 3.0, "preview_segments": 45})
+    final = testing.read(testing.run_node(node, camera=cam, streamlines=s)["fibers"])[..., 0] > 127
+    preview = testing.read(testing.run_node(node, camera=cam, preview=True, streamlines=s)["fibers"])[..., 0] > 127
+    assert node.drawn_segments(s, preview=True) == 45 and node.drawn_segments(s, preview=False) == 180
+    assert _rows(final) == 20 and _rows(preview) == 5
+    rows = np.flatnonzero(preview.any(axis=1))
+    assert rows.max() - rows.min() > 0.6 * (200 - 20)                      # spread, not the first five
+    # every drawn line is whole: as long as the full lines
+    assert preview.any(axis=0).sum() == final.any(axis=0).sum()
+    unlimited = FiberRender({"width": 3.0, "preview_segments": 0})
+    assert unlimited.drawn_segments(s, preview=True) == 180
+
+
+def test_a_preview_frame_is_never_reused_for_a_final_one(gl):
+    from inkgraph import Executor, FrameRequest, Graph
+
+    g = Graph(output="fibers.fibers")
+    g.add_node("tracts", "StreamlinesSource", {})
+    g.add_node("fibers", "FiberRender", {"preview_segments": 2000})
+    g.connect("tracts.streamlines", "fibers.streamlines")
+    ex = Executor(g)
+    final = ex.render_array(FrameRequest((128, 128), g.view))
+    preview = ex.render_array(FrameRequest((128, 128), g.view, preview=True))
+    again = ex.render_array(FrameRequest((128, 128), g.view))
+    assert ex.run_counts()["fibers"] == 3
+    assert np.array_equal(final, again)
+    assert 0 < (preview[..., 0] > 127).sum() < (final[..., 0] > 127).sum()
+    ex.release()
 
 
 def test_halo_thins_the_hatching_near_fibers(gl):

@@ -375,7 +375,7 @@ class RenderThread:
             return result
         before = executor.run_counts()
         before_s = {n: st.cpu_time for n, st in executor.stats.items()}
-        frame = FrameRequest(req.size, graph.view, req.ssaa, req.dpi)
+        frame = FrameRequest(req.size, graph.view, req.ssaa, req.dpi, preview=True)
         # Nodes warn through the warnings module; only this thread records them
         # (the UI thread does not use catch_warnings), and other warnings pass on.
         with warnings.catch_warnings(record=True) as caught:
