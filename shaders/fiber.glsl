@@ -70,8 +70,10 @@ void main() {
     float s = abs(v_side);
     bool core = s <= u_core;
     float push = core ? 0.0 : (s - u_core) / max(1.0 - u_core, 1e-6) * u_halo_depth;
-    vec4 clip = u_proj * vec4(0.0, 0.0, -(v_eye_depth + push), 1.0);
-    gl_FragDepth = clamp(clip.z / clip.w * 0.5 + 0.5, 0.0, 1.0);
+    // the projection of the point (0, 0, -(depth + push)) in eye space: its z and w only
+    float z = -(v_eye_depth + push);
+    vec2 zw = vec2(u_proj[2][2], u_proj[2][3]) * z + vec2(u_proj[3][2], u_proj[3][3]);
+    gl_FragDepth = clamp(zw.x / zw.y * 0.5 + 0.5, 0.0, 1.0);
     f_fiber = vec4(core ? 1.0 : 0.0, 1.0, 0.0, 1.0);
     f_depth = v_eye_depth;
 }
