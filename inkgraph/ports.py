@@ -98,13 +98,34 @@ class VolumeData:
     affine: np.ndarray
     source: str = ""
     _texture: Any = field(default=None, repr=False)
+    _smoothed: dict = field(default_factory=dict, repr=False)
+
+    def smoothed(self, sigma: float) -> "VolumeData":
+        """This volume Gaussian-smoothed by ``sigma`` voxels, computed once per sigma.
+
+        Kept with the volume, so nodes that smooth it alike (IsoExtract, PlaneMask)
+        share one result, and a node re-made by a parameter change finds it again.
+        """
+        if sigma <= 0:
+            return self
+        key = float(sigma)
+        if key not in self._smoothed:
+            from scipy.ndimage import gaussian_filter
+
+            array = gaussian_filter(self.array, key, mode="nearest").astype(np.float32)
+            self._smoothed[key] = VolumeData(array, self.affine, self.source)
+        return self._smoothed[key]
+
+    def corners(self) -> np.ndarray:
+        """(8, 3) world positions of the voxel grid's corner voxel centres."""
+        shape = np.array(self.array.shape[:3]) - 1
+        corners = np.array([[i, j, k] for i in (0, shape[0]) for j in (0, shape[1]) for k in (0, shape[2])], float)
+        return corners @ self.affine[:3, :3].T + self.affine[:3, 3]
 
     @property
     def bounds(self) -> np.ndarray:
         """(2, 3) world-space axis-aligned bounds of the voxel grid's corners."""
-        shape = np.array(self.array.shape[:3]) - 1
-        corners = np.array([[i, j, k] for i in (0, shape[0]) for j in (0, shape[1]) for k in (0, shape[2])], float)
-        world = corners @ self.affine[:3, :3].T + self.affine[:3, 3]
+        world = self.corners()
         return np.stack([world.min(0), world.max(0)])
 
     def texture(self, ctx):
@@ -121,6 +142,9 @@ class VolumeData:
         if self._texture is not None:
             self._texture.release()
             self._texture = None
+        for v in self._smoothed.values():
+            v.release()
+        self._smoothed.clear()
 
 
 @dataclass

@@ -52,11 +52,7 @@ class IsoExtract(Node):
 
     def run(self, ctx, volume):
         p = self.params
-        array = volume.array
-        if p.smooth > 0:
-            from scipy.ndimage import gaussian_filter
-
-            array = gaussian_filter(array, p.smooth, mode="nearest")
+        array = volume.smoothed(p.smooth).array
         affine = volume.affine
         if p.step > 1:
             array = np.ascontiguousarray(array[:: p.step, :: p.step, :: p.step])

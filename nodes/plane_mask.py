@@ -15,7 +15,7 @@ __all__ = ["PlaneMask"]
 class PlaneMask(Node):
     """Label the cut faces: white matter, a gray id per plane for gray matter, 0 elsewhere.
 
-    Each plane is drawn as a large quad.  A fragment is kept only where the volume
+    Each plane is drawn as its cross-section of the volume's grid.  A fragment is kept only where the volume
     exceeds ``threshold`` (inside the iso-surface, paper §3.3), where no other plane
     has cut it away and where no surface of the G-buffer lies in front of it; it is
     gray matter where the segmentation says so (a probability map at or above
@@ -55,37 +55,18 @@ class PlaneMask(Node):
                     raise ValueError(f"label {label} is outside 0..16777216")
             return v
 
-    def __init__(self, params=None, node_id=""):
-        super().__init__(params, node_id)
-        self._smoothed: tuple | None = None
-
-    def _volume(self, ctx, volume: VolumeData) -> VolumeData:
-        """The volume as the test sees it: smoothed like IsoExtract, once per input."""
-        s = self.params.smooth
-        if s <= 0:
-            return volume
-        if self._smoothed is None or self._smoothed[0] is not volume.array or self._smoothed[1] != s:
-            from scipy.ndimage import gaussian_filter
-
-            if self._smoothed is not None:
-                self._smoothed[2].release()
-            smoothed = gaussian_filter(volume.array, s, mode="nearest").astype(np.float32)
-            # the source array is held, so "is" cannot match a new array at a reused address
-            self._smoothed = (volume.array, s, VolumeData(smoothed, volume.affine, volume.source))
-        return self._smoothed[2]
-
     def run(self, ctx, planes, volume, segmentation=None, gbuffer=None):
         p = self.params
         cam = gbuffer.camera if gbuffer is not None else ctx.camera
         size = cam.size
         mask = ctx.texture(size, 1, "f1")
         depth = ctx.gpu.pool.acquire(size, depth=True)
-        vol = self._volume(ctx, volume)
+        vol = volume.smoothed(p.smooth)   # as IsoExtract smooths it, shared with it
         prog = ctx.program("plane_mask")
         equations = np.zeros((PlanesData.MAX_PLANES, 4), "f4")
         equations[: len(planes)] = planes.equations()
-        quads = _quads(planes, vol.bounds)
-        vbo = ctx.ctx.buffer(quads.tobytes())
+        polygons, ranges = _polygons(planes, vol)
+        vbo = ctx.ctx.buffer(polygons.tobytes() if len(polygons) else bytes(12))
         vao = ctx.ctx.vertex_array(prog, [(vbo, "3f", "a_position")])
         try:
             with ctx.target([mask], depth, clear=(0.0, 0.0, 0.0, 0.0)):
@@ -117,41 +98,77 @@ class PlaneMask(Node):
                     gbuffer.position.use(2)
                 prog["u_planes"].write(equations.tobytes())
                 prog["u_plane_count"].value = len(planes)
-                for k in range(len(planes)):
+                for k, (first, count) in enumerate(ranges):
+                    if not count:
+                        continue
                     prog["u_plane"].value = k
                     prog["u_gray_code"].value = PlanesData.gray_code(k) / 255.0
-                    vao.render(moderngl.TRIANGLES, vertices=6, first=6 * k)
+                    vao.render(moderngl.TRIANGLES, vertices=count, first=first)
                 ctx.ctx.disable(moderngl.DEPTH_TEST)
         finally:
             vao.release()
             vbo.release()
             ctx.gpu.pool.release(depth)
         contour = ctx.texture(size, 1, "f1")
-        cprog = ctx.program("plane_contour")
         with ctx.target([contour], clear=(0.0, 0.0, 0.0, 0.0)):
             if p.contour_width > 0 or p.outline_width > 0:
+                cprog = ctx.program("plane_contour", {"CONTOUR": p.contour_width > 0, "OUTLINE": p.outline_width > 0})
                 mask.use(0)
-                cprog["t_mask"].value = 0
-                cprog["u_size"].value = (float(size[0]), float(size[1]))
-                cprog["u_contour_radius"].value = p.contour_width * cam.pixel_scale / 2.0
-                cprog["u_outline_radius"].value = p.outline_width * cam.pixel_scale
+                ctx.gpu.set_uniforms(
+                    cprog,
+                    t_mask=0,
+                    u_size=(float(size[0]), float(size[1])),
+                    u_contour_radius=p.contour_width * cam.pixel_scale / 2.0,
+                    u_outline_radius=p.outline_width * cam.pixel_scale,
+                )
                 ctx.gpu.draw_fullscreen(cprog)
         return {"mask": TextureData(mask, cam), "contour": TextureData(contour, cam, display="ink")}
 
 
-def _quads(planes: PlanesData, bounds: np.ndarray) -> np.ndarray:
-    """Two triangles per plane, centred on the volume and covering all of it."""
-    centre = bounds.mean(0)
-    half = float(np.linalg.norm(bounds[1] - bounds[0]))
-    out = []
+def _polygons(planes: PlanesData, volume: VolumeData) -> tuple[np.ndarray, list[tuple[int, int]]]:
+    """Each plane's cross-section of the volume's grid, as triangles.
+
+    The section of a plane and the grid's box (voxel centres +- half a voxel, what the
+    shader accepts) is a convex polygon of 3 to 6 corners, fanned into triangles, so
+    no fragment outside the volume is drawn (a quad over the whole box covered up to
+    four times the section on screen).
+
+    Returns
+    -------
+    vertices : (V, 3) float32
+    ranges : list of (first, count) per plane; count 0 where the plane misses the volume.
+    """
+    shape = np.array(volume.array.shape[:3], float)
+    lo, hi = -0.5 * np.ones(3), shape - 0.5
+    ijk = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    box = ijk @ volume.affine[:3, :3].T + volume.affine[:3, 3]
+    # the 12 edges join corners that differ in one index bit
+    edges = [(a, a | bit) for a in range(8) for bit in (1, 2, 4) if not a & bit]
+    vertices, ranges, first = [], [], 0
     for point, n in planes.planes:
-        c = centre - n * float(np.dot(centre - point, n))
-        a = np.cross(n, [0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.cross(n, [1.0, 0.0, 0.0])
-        a /= np.linalg.norm(a)
-        b = np.cross(n, a)
-        v = [c + half * (sa * a + sb * b) for sa, sb in ((-1, -1), (1, -1), (1, 1), (-1, -1), (1, 1), (-1, 1))]
-        out.extend(v)
-    return np.asarray(out, "f4")
+        n = np.asarray(n, float)
+        d = box @ n - float(np.dot(point, n))
+        hits = []
+        for a, b in edges:
+            if (d[a] < 0) != (d[b] < 0):
+                t = d[a] / (d[a] - d[b])
+                hits.append(box[a] + t * (box[b] - box[a]))
+            elif d[a] == 0:
+                hits.append(box[a])
+        if len(hits) < 3:
+            ranges.append((first, 0))
+            continue
+        hits = np.unique(np.round(np.asarray(hits), 9), axis=0)
+        centre = hits.mean(0)
+        u = np.cross(n, [0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.cross(n, [1.0, 0.0, 0.0])
+        u /= np.linalg.norm(u)
+        v = np.cross(n, u)
+        ring = hits[np.argsort(np.arctan2((hits - centre) @ v, (hits - centre) @ u))]
+        tris = [x for k in range(1, len(ring) - 1) for x in (ring[0], ring[k], ring[k + 1])]
+        vertices.extend(tris)
+        ranges.append((first, len(tris)))
+        first += len(tris)
+    return np.asarray(vertices, "f4").reshape(-1, 3), ranges
 
 
 def _set(prog, name, value):

@@ -18,22 +18,30 @@ float code_at(vec2 px) {
     return floor(texelFetch(t_mask, p, 0).r * 255.0 + 0.5);
 }
 
+#ifndef CONTOUR
+#define CONTOUR 1
+#endif
+#ifndef OUTLINE
+#define OUTLINE 1
+#endif
+
 void main() {
-    f_ink = 0.0;
     float c = code_at(gl_FragCoord.xy);
-    if (c == 0.0) return;
+    if (c == 0.0) discard;   // no cut face here (most of the frame): the clear value, 0
     bool white = c == 255.0;
+    bool ink = false;
+    // straight-line taps (a software rasteriser runs every branch of a SIMD block)
     for (int s = 1; s <= 2; ++s) {
         for (int j = 0; j < 8; ++j) {
-            if (u_contour_radius > 0.0) {
-                float q = code_at(gl_FragCoord.xy + DIRS[j] * u_contour_radius * float(s) * 0.5);
-                if (q != 0.0 && (q == 255.0) != white) { f_ink = 1.0; return; }
-            }
-            if (u_outline_radius > 0.0) {
-                float q = code_at(gl_FragCoord.xy + DIRS[j] * u_outline_radius * float(s) * 0.5);
-                if (q == 0.0) { f_ink = 1.0; return; }
-            }
+#if CONTOUR
+            float q = code_at(gl_FragCoord.xy + DIRS[j] * u_contour_radius * float(s) * 0.5);
+            ink = ink || (q != 0.0 && (q == 255.0) != white);
+#endif
+#if OUTLINE
+            ink = ink || code_at(gl_FragCoord.xy + DIRS[j] * u_outline_radius * float(s) * 0.5) == 0.0;
+#endif
         }
     }
+    f_ink = ink ? 1.0 : 0.0;
 }
 #endif

@@ -1,8 +1,8 @@
 // Cutting-plane mask (paper §3.3, steps 1 and 2; the mask of §3.4, Fig. 9(b)).
-// Each plane is a large quad; a fragment is kept where the volume is inside the
-// iso-surface (value above the threshold), where no other plane has cut it away and
-// where no surface of the G-buffer lies in front.  It is labelled white, or with its
-// plane's gray id where the segmentation says gray matter.
+// Each plane is drawn as its cross-section of the volume grid; a fragment is kept where
+// the volume is inside the iso-surface (value above the threshold), where no other
+// plane has cut it away and where no surface of the G-buffer lies in front.  It is
+// labelled white, or with its plane's gray id where the segmentation says gray matter.
 #include "lib/camera.glsl"
 
 #if defined VERTEX_SHADER
