@@ -11,7 +11,7 @@ jitter, TRX float16) into a temporary folder, then measures each in a fresh proc
 ``median_s``   an orbit frame (azimuth steps of 360/FRAMES after WARMUP frames),
                the fibers texture read back each frame, at full detail (a final render);
 ``preview_median_s``  the same orbit as interactive preview frames (the editor's):
-               FiberRender's level of detail draws ``preview_segments_drawn`` of the
+               FiberRender's level of detail draws ``lod_segments_drawn`` of the
                ``segments``, whole streamlines evenly spread;
 ``peak_rss_mb``  the process's peak resident memory (``ru_maxrss``), GL driver included;
 ``inked_fraction``  pixels of line core in the last frame (a check that it drew).
@@ -98,7 +98,7 @@ def measure(path: Path, size: tuple[int, int], frames: int, warmup: int = 2) -> 
         "fps": 1.0 / med,
         "inked_fraction": inked,
         "segments": lines.n_segments,
-        "preview_segments_drawn": drawn,
+        "lod_segments_drawn": drawn,
         "preview_median_s": pmed,
         "preview_fps": 1.0 / pmed,
         "preview_inked_fraction": preview_inked,

@@ -288,8 +288,7 @@ class Executor:
         order = self._plan([n for n, _ in targets])
         keys = self._run_static(order, request)
         camera = self.camera_for(request, [n for n in order if not self._dynamic[n]])
-        # a preview frame may be drawn with less detail: never reuse it for a final one
-        cam_key = _camera_key(camera) + ("|preview" if request.preview else "")
+        cam_key = _camera_key(camera)
         for nid in order:
             if self._dynamic[nid]:
                 keys[nid] = self._run(nid, camera, request, keys, cam_key)
@@ -364,17 +363,21 @@ class Executor:
             h.update(f"|token={token!r}".encode())
         if cls.view_dependent:
             h.update(f"|view={cam_key}".encode())
+        kwargs = {}
+        for port, inp in cls.inputs.items():
+            links = spec_inputs.get(port, [])
+            values = [self._cache[l.src].outputs[l.src_port] for l in links]
+            kwargs[port] = values if inp.multiple else (values[0] if values else None)
+        # a preview drawn with less detail never stands in for a final frame (nor the
+        # reverse); downstream keys follow through the input keys
+        if request.preview and node.preview_differs(**kwargs):
+            h.update(b"|preview")
         key = h.hexdigest()
         stats = self.stats[nid]
         entry = self._cache.get(nid)
         if entry is not None and entry.key == key:
             stats.hits += 1
             return key
-        kwargs = {}
-        for port, inp in cls.inputs.items():
-            links = spec_inputs.get(port, [])
-            values = [self._cache[l.src].outputs[l.src_port] for l in links]
-            kwargs[port] = values if inp.multiple else (values[0] if values else None)
         ctx = RunContext(self.runtime, nid, camera, request, self.graph.base_dir)
         query = None
         if self.profile:

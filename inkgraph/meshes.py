@@ -5,7 +5,7 @@ import numpy as np
 
 from .ports import MeshData, StreamlinesData
 
-__all__ = ["marching_cubes_world", "vertex_normals", "mesh_to_gpu", "streamlines_to_gpu"]
+__all__ = ["marching_cubes_world", "vertex_normals", "mesh_to_gpu", "streamlines_to_gpu", "add_preview_lod"]
 
 
 def marching_cubes_world(array: np.ndarray, affine: np.ndarray, level: float, step: int = 1):
@@ -69,3 +69,21 @@ def streamlines_to_gpu(ctx, lines: StreamlinesData) -> StreamlinesData:
     starts, cuts = lines.segment_starts(lines.preview_order())
     seg = ctx.buffer(starts.tobytes() if len(starts) else np.zeros(1, np.uint32).tobytes())
     return StreamlinesData(lines.points, lines.offsets, lines.lengths, buf, lines.source, seg, len(starts), cuts)
+
+
+def add_preview_lod(ctx, mesh: MeshData, array: np.ndarray, affine: np.ndarray, level: float, budget: int) -> MeshData:
+    """Give ``mesh`` (the iso-surface of ``array`` at ``level``) a level of detail for previews.
+
+    When the mesh has more than ``budget`` triangles (and ``budget`` > 0), the same
+    iso-surface is extracted again every ``k`` voxels (scikit-image's step size), the
+    smallest ``k`` >= 2 that brings it about under the budget: a true surface of the
+    data, about ``k**2`` times fewer triangles, which `MeshData.for_frame` hands to
+    preview frames.  Returns ``mesh``.
+    """
+    if budget <= 0 or mesh.n_triangles <= budget:
+        return mesh
+    k = max(2, int(np.ceil(np.sqrt(mesh.n_triangles / budget))))
+    verts, faces, normals = marching_cubes_world(array, affine, level, step=k)
+    if len(faces):
+        mesh.lod = mesh_to_gpu(ctx, verts, faces, normals, mesh.object_id, mesh.name)
+    return mesh

@@ -145,6 +145,15 @@ class Node:
         """
         return 0.0
 
+    def preview_differs(self, **inputs: Any) -> bool:
+        """Whether a preview frame (`FrameRequest.preview`) draws these inputs with less detail.
+
+        Only then are preview and final results of this node kept apart in the cache,
+        so starting or ending a drag re-runs only what a level of detail changes.
+        Default: False.
+        """
+        return False
+
     def cache_token(self, ctx: "Any") -> Any:
         """Extra state the result depends on beyond params and inputs (a file's mtime)."""
         return None

@@ -11,7 +11,7 @@ input, never the other way round.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Optional
 
 import numpy as np
 
@@ -170,6 +170,9 @@ class MeshData:
         uint32 vertex indices, three a triangle; None for a soup (three vertices a triangle).
     n_indices : int
         Indices in ``index`` (0 for a soup).
+    lod : MeshData or None
+        A coarser version of the same surface that interactive previews draw instead
+        (level of detail for large meshes); None: previews draw this one.
     """
 
     buffer: Any
@@ -179,6 +182,11 @@ class MeshData:
     name: str = ""
     index: Any = None
     n_indices: int = 0
+    lod: Optional["MeshData"] = None
+
+    def for_frame(self, preview: bool) -> "MeshData":
+        """The mesh a frame draws: the level of detail in a preview, when there is one."""
+        return self.lod if preview and self.lod is not None else self
 
     @property
     def n_triangles(self) -> int:

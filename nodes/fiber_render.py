@@ -19,7 +19,7 @@ class FiberRender(Node):
     but not into lines at about its own depth, so dense bundles stay dark.  Lines thin
     with depth (depth cueing).  The strips are built in the vertex shader from the
     points on the GPU; nothing is done per streamline on the CPU per frame.  Interactive
-    previews may draw a level of detail (``preview_segments``); final renders draw all.
+    previews may draw a level of detail (``lod_segments``); final renders draw all.
     """
 
     category = "Fibers"
@@ -35,7 +35,7 @@ class FiberRender(Node):
         core: float = Field(0.4, gt=0, le=1, description="Fraction of the width that is ink.")
         halo_depth: float = Field(4.0, ge=0, le=200, description="How far back (mm) the halo's edge is pushed: larger separates more.")
         depth_cue: float = Field(0.4, ge=0, lt=1, description="Fraction of the width lost at the far end of the scene.")
-        preview_segments: int = Field(
+        lod_segments: int = Field(
             400_000, ge=0, le=1_000_000_000,
             description="Level of detail: an interactive preview (the editor) draws at most this many segments, "
             "whole streamlines evenly spread over the bundles, the same ones every frame; 0 = all. "
@@ -48,11 +48,14 @@ class FiberRender(Node):
         The segment buffer is ordered streamline by streamline in a fixed shuffle
         (`StreamlinesData.preview_order`), so a prefix is an even subset.
         """
-        n, budget = streamlines.n_segments, self.params.preview_segments
+        n, budget = streamlines.n_segments, self.params.lod_segments
         if not preview or budget == 0 or n <= budget or streamlines.segment_cuts is None:
             return n
         k = int(np.searchsorted(streamlines.segment_cuts, budget, side="right"))
         return int(streamlines.segment_cuts[k - 1]) if k else 0
+
+    def preview_differs(self, streamlines) -> bool:
+        return self.drawn_segments(streamlines, preview=True) < streamlines.n_segments
 
     def run(self, ctx, streamlines):
         cam = ctx.camera

@@ -34,6 +34,9 @@ class GBuffer(Node):
     class Params(NodeParams):
         clip_objects: list[int] = Field(default_factory=list, description="Object ids the cutting planes clip; empty = all (a tumour can stay whole inside a cut brain).")
 
+    def preview_differs(self, meshes, clip=None) -> bool:
+        return any(m.lod is not None for m in meshes)
+
     def run(self, ctx, meshes, clip=None):
         cam = ctx.camera
         size = cam.size
@@ -61,7 +64,7 @@ class GBuffer(Node):
             )
             for i in range(n_clip):
                 ctx.ctx.enable_direct(_GL_CLIP_DISTANCE0 + i)
-            for mesh in meshes:
+            for mesh in (m.for_frame(ctx.preview) for m in meshes):
                 if mesh.empty:
                     continue
                 clipped = not self.params.clip_objects or mesh.object_id in self.params.clip_objects

@@ -7,7 +7,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from inkgraph.meshes import marching_cubes_world, mesh_to_gpu
+from inkgraph.meshes import add_preview_lod, marching_cubes_world, mesh_to_gpu
 from inkgraph.node import Input, Node, NodeParams, Output
 from inkgraph.ports import MeshData
 
@@ -49,6 +49,12 @@ class IsoExtract(Node):
         step: int = Field(1, ge=1, le=8, description="Voxel step (2 = coarser, about 4x fewer triangles).")
         backend: Literal["auto", "gpu", "cpu"] = Field("auto", description="Compute shader, scikit-image, or whichever is faster here.")
         object_id: int = Field(1, ge=1, le=255, description="Object id written into the G-buffer.")
+        lod_triangles: int = Field(
+            150_000, ge=0, le=100_000_000,
+            description="Level of detail: a surface of more triangles is also extracted every few voxels, "
+            "to about this many, and interactive previews (the editor) draw that one; 0 = always full detail. "
+            "Final renders draw the full surface.",
+        )
 
     def run(self, ctx, volume):
         p = self.params
@@ -63,9 +69,11 @@ class IsoExtract(Node):
             return {"mesh": mesh_to_gpu(ctx, np.zeros((0, 3)), np.zeros((0, 3), np.int64), np.zeros((0, 3)), p.object_id, self.id)}
         use_gpu = p.backend == "gpu" or (p.backend == "auto" and prefers_gpu(ctx.gpu.renderer))
         if use_gpu:
-            return {"mesh": self._gpu(ctx, array, affine)}
-        verts, faces, normals = marching_cubes_world(array, affine, p.threshold)
-        return {"mesh": mesh_to_gpu(ctx, verts, faces, normals, p.object_id, self.id)}
+            mesh = self._gpu(ctx, array, affine)
+        else:
+            verts, faces, normals = marching_cubes_world(array, affine, p.threshold)
+            mesh = mesh_to_gpu(ctx, verts, faces, normals, p.object_id, self.id)
+        return {"mesh": add_preview_lod(ctx, mesh, array, affine, p.threshold, p.lod_triangles)}
 
     def _gpu(self, ctx, array: np.ndarray, affine: np.ndarray) -> MeshData:
         p = self.params

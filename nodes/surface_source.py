@@ -7,7 +7,7 @@ import numpy as np
 from pydantic import Field
 
 from inkgraph.errors import DataError
-from inkgraph.meshes import marching_cubes_world, mesh_to_gpu
+from inkgraph.meshes import add_preview_lod, marching_cubes_world, mesh_to_gpu
 from inkgraph.node import Node, NodeParams, Output
 from inkgraph.readers import file_token, looks_like_volume, read_surface, read_volume
 
@@ -30,6 +30,11 @@ class SurfaceSource(Node):
         label: Optional[int] = Field(None, description="For a label volume: the label to extract (default: every non-zero voxel).")
         smooth: float = Field(1.0, ge=0, le=10, description="For a volume: Gaussian smoothing of the mask before extraction, in voxels.")
         object_id: int = Field(2, ge=1, le=255, description="Object id written into the G-buffer.")
+        lod_triangles: int = Field(
+            150_000, ge=0, le=100_000_000,
+            description="For a volume: level of detail, as IsoExtract's (interactive previews draw a surface "
+            "extracted every few voxels when the full one has more triangles); 0 = always full detail.",
+        )
 
     def _mask(self, path):
         vol = read_volume(path)
@@ -66,6 +71,7 @@ class SurfaceSource(Node):
             affine = vol.affine.copy()
             affine[:3, 3] -= affine[:3, :3] @ np.ones(3)
             verts, faces, normals = marching_cubes_world(field, affine, 0.5)
-            return {"mesh": mesh_to_gpu(ctx, verts, faces, normals, self.params.object_id, self.id)}
+            mesh = mesh_to_gpu(ctx, verts, faces, normals, self.params.object_id, self.id)
+            return {"mesh": add_preview_lod(ctx, mesh, field, affine, 0.5, self.params.lod_triangles)}
         verts, faces = read_surface(path)
         return {"mesh": mesh_to_gpu(ctx, verts, faces, None, self.params.object_id, self.id)}

@@ -201,10 +201,21 @@ def test_param_change_and_undo(model):
     assert model.param_value("hatch", "lit") == 0.8  # the default, as shown by the widget
 
 
+def test_an_orbit_drag_is_a_view_gesture(model):
+    model.set_view(coalesce=True, azimuth=40.0)
+    model.set_view(coalesce=True, azimuth=45.0)
+    assert model.gesture == ("view",)               # the editor previews with levels of detail meanwhile
+    model.end_gesture()
+    assert model.gesture is None
+
+
 def test_slider_drag_is_one_undo_step(model):
+    assert model.gesture is None
     for v in (7.0, 8.0, 9.5):
         model.set_param("hatch", "spacing", v, coalesce=True)
+        assert model.gesture is not None and model.gesture != ("view",)
     model.end_gesture()
+    assert model.gesture is None
     model.set_param("hatch", "spacing", 12.0, coalesce=True)
     model.end_gesture()
     assert model.undo()

@@ -95,6 +95,16 @@ def test_preview_matches_a_render_on_the_main_thread(editing, gl):
     assert r.floats["out.image"].max() == 1.0  # white paper, float RGBA for the texture
 
 
+def test_a_preview_request_draws_levels_of_detail(editing, gl):
+    model, rt = editing
+    model.set_param("iso", "lod_triangles", 500)
+    settled = rt.wait(rt.submit(model.graph, SIZE, [model.graph.output]))
+    dragging = rt.wait(rt.submit(model.graph, SIZE, [model.graph.output], preview=True))
+    assert settled.errors == dragging.errors == {}
+    assert np.array_equal(settled.images["out.image"], model.graph.render(size=SIZE))
+    assert not np.array_equal(dragging.images["out.image"], settled.images["out.image"])
+
+
 def test_waiting_requests_are_superseded_by_the_newest(editing):
     model, rt = editing
     rt.wait(rt.submit(model.graph, SIZE, [model.graph.output]))

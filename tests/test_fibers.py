@@ -98,7 +98,7 @@ def test_a_preview_draws_a_budget_of_whole_streamlines_spread_over_the_bundle(gl
     lines = [np.stack([np.zeros_like(t), t, np.full_like(t, z)], 1) for z in np.linspace(-38, 38, 20)]
     s = _lines(lines)
     cam = testing.camera([s.bounds], (200, 200), {"projection": "orthographic"})
-    node = FiberRender({"width": 3.0, "preview_segments": 45})
+    node = FiberRender({"width": 3.0, "lod_segments": 45})
     final = testing.read(testing.run_node(node, camera=cam, streamlines=s)["fibers"])[..., 0] > 127
     preview = testing.read(testing.run_node(node, camera=cam, preview=True, streamlines=s)["fibers"])[..., 0] > 127
     assert node.drawn_segments(s, preview=True) == 45 and node.drawn_segments(s, preview=False) == 180
@@ -107,7 +107,7 @@ def test_a_preview_draws_a_budget_of_whole_streamlines_spread_over_the_bundle(gl
     assert rows.max() - rows.min() > 0.6 * (200 - 20)                      # spread, not the first five
     # every drawn line is whole: as long as the full lines
     assert preview.any(axis=0).sum() == final.any(axis=0).sum()
-    unlimited = FiberRender({"width": 3.0, "preview_segments": 0})
+    unlimited = FiberRender({"width": 3.0, "lod_segments": 0})
     assert unlimited.drawn_segments(s, preview=True) == 180
 
 
@@ -116,7 +116,7 @@ def test_a_preview_frame_is_never_reused_for_a_final_one(gl):
 
     g = Graph(output="fibers.fibers")
     g.add_node("tracts", "StreamlinesSource", {})
-    g.add_node("fibers", "FiberRender", {"preview_segments": 2000})
+    g.add_node("fibers", "FiberRender", {"lod_segments": 2000})
     g.connect("tracts.streamlines", "fibers.streamlines")
     ex = Executor(g)
     final = ex.render_array(FrameRequest((128, 128), g.view))

@@ -63,6 +63,46 @@ def test_gpu_path_handles_an_empty_result(gl, tmp_path):
     assert mesh.empty
 
 
+@pytest.mark.parametrize("backend", ["cpu", "gpu"])
+def test_a_large_surface_gets_a_coarser_level_of_detail_for_previews(gl, tmp_path, backend):
+    nib.save(sphere_volume(), tmp_path / "ball.nii.gz")
+    vol = testing.run_node(VolumeSource({"path": str(tmp_path / "ball.nii.gz")}))["volume"]
+    full = testing.run_node(IsoExtract({"threshold": 50, "smooth": 0, "backend": backend, "lod_triangles": 2000}), volume=vol)["mesh"]
+    lod = full.lod
+    assert lod is not None and full.for_frame(preview=True) is lod and full.for_frame(preview=False) is full
+    # every second voxel: about a quarter of the triangles, the same sphere (28 mm radius)
+    assert 0.15 < lod.n_triangles / full.n_triangles < 0.35 and lod.n_triangles <= 1.2 * 2000
+    r = np.linalg.norm(lod.triangles()[:, :, :3].reshape(-1, 3), axis=1)
+    assert np.allclose(r, 28.0, atol=1.5)
+    small = testing.run_node(IsoExtract({"threshold": 50, "smooth": 0, "lod_triangles": 0}), volume=vol)["mesh"]
+    assert small.lod is None
+    assert testing.run_node(IsoExtract({"threshold": 50, "smooth": 0}), volume=vol)["mesh"].lod is None   # under 150 000
+
+
+def test_the_g_buffer_draws_the_level_of_detail_only_in_previews(gl, tmp_path):
+    from inkgraph import Executor, FrameRequest, Graph
+
+    nib.save(sphere_volume(), tmp_path / "ball.nii.gz")
+    g = Graph(output="gb.gbuffer")
+    g.add_node("vol", "VolumeSource", {"path": str(tmp_path / "ball.nii.gz")})
+    g.add_node("iso", "IsoExtract", {"threshold": 50, "smooth": 0, "lod_triangles": 1000})
+    g.add_node("gb", "GBuffer", {})
+    g.connect("vol.volume", "iso.volume")
+    g.connect("iso.mesh", "gb.meshes")
+    ex = Executor(g)
+
+    def normals(preview):
+        gb = ex.render(FrameRequest((96, 96), g.view, preview=preview), ["gb.gbuffer"])["gb.gbuffer"]
+        return testing.read(gb.normal)
+
+    final, preview, again = normals(False), normals(True), normals(False)
+    assert np.array_equal(final, again)                          # a preview never stands in for a final frame
+    inside = final[..., 3] > 0
+    assert ((preview[..., 3] > 0) == inside).mean() > 0.98       # the same sphere on screen
+    assert not np.array_equal(preview, final)                    # drawn from the coarser mesh
+    ex.release()
+
+
 def test_auto_prefers_the_cpu_on_software_gl():
     assert not prefers_gpu("llvmpipe (LLVM 15.0.6, 256 bits)")
     assert prefers_gpu("NVIDIA H100 80GB HBM3/PCIe/SSE2")

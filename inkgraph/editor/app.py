@@ -1134,7 +1134,12 @@ class EditorApp:
         size = self._preview_size()
         ssaa = self.preview_ssaa or g.settings.ssaa
         dpi = g.settings.dpi * size[0] / g.settings.size[0]
-        key = (self.model.revision, tuple(outputs), size, ssaa)
+        # while the view is dragged (the G-buffer is redrawn every frame anyway) frames
+        # may use each node's level of detail; once the drag ends the key changes and
+        # the settled view is rendered in full.  A slider drag keeps full detail: the
+        # G-buffer stays cached then.
+        preview = self.model.gesture == ("view",)
+        key = (self.model.revision, tuple(outputs), size, ssaa, preview)
         if key == self._requested:
             return
         self._requested = key
@@ -1144,7 +1149,7 @@ class EditorApp:
             dpg.set_value("ig_fig_info", "no figure output: add a Composite (or pick a node's Image output)")
             return
         self._make_textures(*size)
-        self._last_serial = self.renderer.submit(g, size, outputs, ssaa=ssaa, dpi=dpi)
+        self._last_serial = self.renderer.submit(g, size, outputs, ssaa=ssaa, dpi=dpi, preview=preview)
         dpg.set_value("ig_fig_info", "rendering...")
 
     def _update_inspector(self, insp: str | None) -> None:
@@ -1229,11 +1234,16 @@ class EditorApp:
         self.frame += 1
 
     def wait_for_preview(self, timeout: float = 120.0) -> Any:
-        """Step frames until the newest requested preview is shown (for scripts and tests)."""
+        """Step frames until the newest requested preview is shown (for scripts and tests).
+
+        A view drag still going on (a wheel zoom closes 0.4 s after its last notch) is
+        waited out, so what is returned is the settled, full-detail frame.
+        """
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             self.step()
-            if self.last_result is not None and self.last_result.serial == self._last_serial and not self.renderer.busy:
+            settled = self.model.gesture != ("view",)
+            if settled and self.last_result is not None and self.last_result.serial == self._last_serial and not self.renderer.busy:
                 return self.last_result
             time.sleep(0.005)
         raise TimeoutError(f"no preview within {timeout} s")

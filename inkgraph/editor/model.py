@@ -369,6 +369,12 @@ class EditorModel:
             self._undo[-1].open = False
 
     @property
+    def gesture(self) -> tuple | None:
+        """The key of the drag still going on (``("view",)`` for an orbit or a wheel zoom,
+        ``("param", node, name)`` for a slider), or None."""
+        return self._undo[-1].key if self._undo and self._undo[-1].open else None
+
+    @property
     def can_undo(self) -> bool:
         return bool(self._undo)
 

@@ -94,6 +94,7 @@ class _Request:
     dpi: float
     outputs: list[str]
     submitted_at: float
+    preview: bool = False
 
 
 _WARNING_RE = re.compile(r"^node '([^']+)': (.*)$", re.S)
@@ -208,11 +209,14 @@ class RenderThread:
         self._thread.start()
 
     # ------------------------------------------------------------ UI side
-    def submit(self, graph: Graph, size: tuple[int, int], outputs: list[str], ssaa: int = 1, dpi: float | None = None) -> int:
+    def submit(self, graph: Graph, size: tuple[int, int], outputs: list[str], ssaa: int = 1, dpi: float | None = None,
+               preview: bool = False) -> int:
         """Queue a render of ``outputs`` (``"NODE.PORT"``); returns its serial.
 
         The graph is copied, so the caller may go on editing it.  A request still
-        waiting is dropped, and one in flight stops at its next node.
+        waiting is dropped, and one in flight stops at its next node.  ``preview``
+        asks for an interactive frame (nodes may draw their level of detail), for
+        while the user drags; a settled view is rendered in full.
         """
         req_graph = graph.copy()
         with self._cond:
@@ -221,7 +225,7 @@ class RenderThread:
                 self._dropped += 1
             self._pending = _Request(self._serial, req_graph, (int(size[0]), int(size[1])), int(ssaa),
                                      float(dpi if dpi is not None else graph.settings.dpi), [o for o in outputs if o],
-                                     time.perf_counter())
+                                     time.perf_counter(), bool(preview))
             self._cond.notify_all()
             return self._serial
 
@@ -375,7 +379,7 @@ class RenderThread:
             return result
         before = executor.run_counts()
         before_s = {n: st.cpu_time for n, st in executor.stats.items()}
-        frame = FrameRequest(req.size, graph.view, req.ssaa, req.dpi, preview=True)
+        frame = FrameRequest(req.size, graph.view, req.ssaa, req.dpi, preview=req.preview)
         # Nodes warn through the warnings module; only this thread records them
         # (the UI thread does not use catch_warnings), and other warnings pass on.
         with warnings.catch_warnings(record=True) as caught:
