@@ -15,7 +15,9 @@ Two measurements:
   is recorded.
 
 Run counts before and after show which nodes re-ran: a hatching slider must not
-re-run IsoExtract, GBuffer or SSAO.
+re-run IsoExtract, GBuffer or SSAO.  Then two 60 Hz orbit drags (the view turns
+90 degrees): one submitted as previews, as the editor submits view drags (levels of
+detail), one in full detail.
 
 usage: python benchmarks/editor_latency.py [GRAPH] [--param NODE.PARAM] [--size WxH]
                                            [--ssaa N] [--steps N] [--drag-seconds S] [--json]
@@ -54,6 +56,36 @@ def _stats(ms: list[float]) -> dict:
     }
 
 
+def _drag(model, rt, change, submit_kw: dict, seconds: float, preview: bool = False) -> dict:
+    """Call ``change(x)`` (x from 0 to 1) at 60 Hz for ``seconds``, submitting each edit
+    without waiting; the previews shown and their latency from change to shown."""
+    shown, submitted, last = [], 0, 0
+    t_start = time.perf_counter()
+    t_end, next_event = t_start + seconds, t_start
+    while time.perf_counter() < t_end:
+        now = time.perf_counter()
+        if now >= next_event:
+            change((now - t_start) / seconds)
+            last = rt.submit(model.graph, preview=preview, **submit_kw)
+            submitted += 1
+            next_event += 1 / 60
+        r = rt.poll()
+        if r is not None:
+            shown.append(r)
+        time.sleep(0.001)
+    final = rt.wait(last)
+    if not shown or shown[-1].serial != final.serial:
+        shown.append(final)
+    model.end_gesture()
+    return {
+        "seconds": seconds,
+        "changes": submitted,
+        "previews_shown": len(shown),
+        "superseded": sum(r.superseded for r in shown),
+        "latency": _stats([1000 * (r.finished_at - r.submitted_at) for r in shown]),
+    }
+
+
 def run(graph: Path, param: str | None, size: tuple[int, int], ssaa: int, steps: int, drag_seconds: float) -> dict:
     model = EditorModel.open(graph, recovery_root=Path("/nonexistent/inkgraph-bench"))
     target = param or _pick_param(model)
@@ -83,26 +115,17 @@ def run(graph: Path, param: str | None, size: tuple[int, int], ssaa: int, steps:
             assert output in r.images, r.errors
         model.end_gesture()
 
-        shown, submitted, last = [], 0, 0
-        t_end = time.perf_counter() + drag_seconds
-        next_event = time.perf_counter()
-        while time.perf_counter() < t_end:
-            now = time.perf_counter()
-            if now >= next_event:
-                x = (now - (t_end - drag_seconds)) / drag_seconds
-                model.set_param(nid, name, round(base * (1.0 + 0.5 * math.sin(2 * math.pi * x)), 4), coalesce=True)
-                last = rt.submit(model.graph, size, [output], ssaa=ssaa, dpi=dpi)
-                submitted += 1
-                next_event += 1 / 60
-            r = rt.poll()
-            if r is not None:
-                shown.append(r)
-            time.sleep(0.001)
-        final = rt.wait(last)
-        if not shown or shown[-1].serial != final.serial:
-            shown.append(final)
-        model.end_gesture()
+        kw = {"size": size, "outputs": [output], "ssaa": ssaa, "dpi": dpi}
+        drag = _drag(model, rt, lambda x: model.set_param(nid, name, round(base * (1.0 + 0.5 * math.sin(2 * math.pi * x)), 4),
+                                                           coalesce=True), kw, drag_seconds)
         runs_after = rt.run_counts()
+        # orbit drags: the editor submits view drags as previews (levels of detail:
+        # coarser meshes, fewer streamlines); the same drag in full detail for comparison
+        az = model.graph.view.azimuth
+        orbit = {}
+        for preview in (True, False):
+            orbit["preview" if preview else "full"] = _drag(
+                model, rt, lambda x: model.set_view(coalesce=True, azimuth=round(az + 90.0 * x, 2)), kw, drag_seconds, preview)
     finally:
         rt.close()
     reran = {n: runs_after.get(n, 0) - runs_before.get(n, 0) for n in runs_after}
@@ -117,13 +140,8 @@ def run(graph: Path, param: str | None, size: tuple[int, int], ssaa: int, steps:
         "cold_s": cold,
         "change_to_preview": _stats(single),
         "of_which_nodes_ms": statistics.median(in_nodes),
-        "drag": {
-            "seconds": drag_seconds,
-            "changes": submitted,
-            "previews_shown": len(shown),
-            "superseded": sum(r.superseded for r in shown),
-            "latency": _stats([1000 * (r.finished_at - r.submitted_at) for r in shown]),
-        },
+        "drag": drag,
+        "orbit_drag": orbit,
         "runs_during_changes": {f"{n} ({types.get(n, '?')})": c for n, c in reran.items()},
         "undo_steps": len(model._undo),
     }
@@ -154,6 +172,9 @@ def main(argv: list[str] | None = None) -> int:
           f"{d['superseded']} superseded; change -> shown median {d['latency']['median_ms']:.1f} ms, "
           f"p90 {d['latency']['p90_ms']:.1f} ms")
     print("runs during the changes: " + ", ".join(f"{n} {c}" for n, c in rep["runs_during_changes"].items()))
+    for kind, o in rep["orbit_drag"].items():
+        print(f"60 Hz orbit drag ({kind} detail) for {o['seconds']:.0f} s: {o['previews_shown']} previews shown; "
+              f"change -> shown median {o['latency']['median_ms']:.1f} ms, p90 {o['latency']['p90_ms']:.1f} ms")
     print(f"undo steps for the whole session: {rep['undo_steps']}")
     return 0
 

@@ -135,6 +135,21 @@ def test_a_render_in_flight_stops_for_a_newer_edit(gated):
     assert slow not in rt._results
 
 
+def test_a_preview_in_flight_is_finished_not_stopped(gated):
+    model, rt = gated
+    rt.wait(rt.submit(model.graph, SIZE, [model.graph.output]))
+    model.set_param("gate", "wait", True)
+    dragging = rt.submit(model.graph, SIZE, [model.graph.output], preview=True)
+    assert Gate.entered.wait(60)
+    model.set_param("gate", "wait", False)
+    model.set_param("gate", "tag", 1)
+    newer = rt.submit(model.graph, SIZE, [model.graph.output], preview=True)
+    Gate.release.set()
+    assert rt.wait(newer).serial == newer
+    # the view-drag frame in flight ran to the end: three figures composited
+    assert dragging < newer and rt.run_counts()["out"] == 3
+
+
 def test_a_failing_node_reports_on_itself(gated):
     model, rt = gated
     good = rt.wait(rt.submit(model.graph, SIZE, [model.graph.output, "ao.ao"]))

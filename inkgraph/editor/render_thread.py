@@ -8,7 +8,9 @@ re-run only the hatching and what follows it), and hands finished RGBA arrays ba
 The UI thread never touches that context.
 
 Requests supersede each other: only the newest waiting request runs, and a render
-in flight stops before its next node when a newer request arrives.
+in flight stops before its next node when a newer request arrives.  A preview frame
+(a view drag) in flight is finished instead: its frames take longer than the
+pointer's events come, so stopping them would show nothing until the drag ends.
 
 >>> rt = RenderThread()
 >>> serial = rt.submit(graph, size=(400, 300), outputs=["composite.image"])
@@ -198,6 +200,7 @@ class RenderThread:
         self._serial = 0
         self._dropped = 0
         self._stop = False
+        self._in_flight_preview = False
         self._busy = False
         self.startup_error: str | None = None
         self._runs: dict[str, int] = {}
@@ -279,7 +282,7 @@ class RenderThread:
 
     def _newer_waiting(self) -> bool:
         with self._cond:
-            return self._pending is not None or self._stop
+            return (self._pending is not None and not self._in_flight_preview) or self._stop
 
     def _main(self) -> None:
         from ..gpu.runtime import GPURuntime
@@ -300,6 +303,7 @@ class RenderThread:
                         return
                     req, self._pending = self._pending, None
                     self._busy = True
+                    self._in_flight_preview = req.preview
                     dropped, self._dropped = self._dropped, 0
                 if runtime is None:
                     result = RenderResult(req.serial, req.size, req.ssaa, req.dpi, superseded=dropped)
