@@ -3,8 +3,9 @@
     python benchmarks/hatching_overhead.py [GRAPH] [--frames 10] [--size 935x888]
 
 Orbits the camera; times (a) the graph's figure and (b) its GBuffer output alone,
-taking turns at each camera position, each waited for with glFinish and not read back (a float G-buffer read back would
-cost more than the figure's 8-bit image).  Target: (a) <= 1.5 x (b).
+taking turns at each camera position, each waited for with glFinish and not read
+back (a float G-buffer read back would cost more than the figure's 8-bit image).  Reports the ratio of the medians and the
+median of the ratios taken at each camera position.  Target: (a) <= 1.5 x (b).
 """
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ from inkgraph.resources import presets_root  # noqa: E402
 
 
 def orbit(executors, graph, outputs, size, frames, ssaa):
-    """Median frame time of each (executor, output) pair over one orbit, interleaved.
+    """Frame times of each (executor, output) pair over one orbit, interleaved.
 
     The pairs take turns at every camera position, so a slow spell of the machine
     (a shared VM) falls on both alike; each has its own executor, so neither reuses
@@ -40,7 +41,7 @@ def orbit(executors, graph, outputs, size, frames, ssaa):
             ex.runtime.ctx.finish()
             if i:  # the first frame warms up
                 times[k].append(time.perf_counter() - t)
-    return [statistics.median(t) for t in times]
+    return times
 
 
 def main() -> None:
@@ -51,11 +52,14 @@ def main() -> None:
     graph = inkgraph.load(path)
     gb = next(n for n, s in graph.nodes.items() if s.type == "GBuffer")
     ssaa = graph.settings.ssaa
-    full, bare = orbit([Executor(graph), Executor(graph)], graph, [graph.output, f"{gb}.gbuffer"], size, frames, ssaa)
+    full_t, bare_t = orbit([Executor(graph), Executor(graph)], graph, [graph.output, f"{gb}.gbuffer"], size, frames, ssaa)
+    full, bare = statistics.median(full_t), statistics.median(bare_t)
+    # the ratio at each camera position (the two frames taken back to back), then its median
+    paired = statistics.median(f / b for f, b in zip(full_t, bare_t))
     m = machine()
     emit(bench="hatching_overhead", graph=path.name, what="figure", size=list(size), ssaa=ssaa, median_s=full, fps=1 / full, **m)
     emit(bench="hatching_overhead", graph=path.name, what="bare_gbuffer", size=list(size), ssaa=ssaa, median_s=bare, fps=1 / bare, **m)
-    emit(bench="hatching_overhead", graph=path.name, ratio=full / bare, target=1.5, **m)
+    emit(bench="hatching_overhead", graph=path.name, ratio=full / bare, paired_ratio=paired, target=1.5, **m)
 
 
 if __name__ == "__main__":

@@ -3,7 +3,7 @@
     python benchmarks/iso_extract_bench.py [--repeat 5] [--threshold 60]
 
 Prints one JSON line per backend and one with the ratio (same run, same machine).
-Smoothing is off so that only extraction is timed.
+Smoothing and the preview level of detail are off so that only extraction is timed.
 """
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ def main() -> None:
     vol = testing.run_node(VolumeSource({"path": str(data_root() / "icbm152_2009a" / "t1.nii.gz")}))["volume"]
     results = {}
     for backend in ("cpu", "gpu"):
-        node = IsoExtract({"threshold": threshold, "smooth": 0.0, "backend": backend})
+        node = IsoExtract({"threshold": threshold, "smooth": 0.0, "backend": backend, "lod_triangles": 0})
         tri = {}
 
         def once():

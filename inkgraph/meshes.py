@@ -59,14 +59,28 @@ def mesh_to_gpu(ctx, verts: np.ndarray, faces: np.ndarray, normals: np.ndarray |
 
 
 def streamlines_to_gpu(ctx, lines: StreamlinesData) -> StreamlinesData:
-    """Upload points and segment starts (in `StreamlinesData.preview_order`) for vertex pulling.
+    """Upload points and segment starts for vertex pulling, in `StreamlinesData.preview_order`.
 
-    ``ctx`` is a RunContext (or anything with its ``buffer``); returns a copy of ``lines``
-    with ``buffer``, ``segments``, ``n_segments`` and ``segment_cuts`` set.
+    The GPU copy holds the streamlines one after the other in that fixed shuffle, points
+    and segments alike, so a preview's prefix of whole streamlines reads one contiguous
+    stretch of memory (scattered reads over a million streamlines' points cost a CPU
+    rasteriser more than drawing them).  ``ctx`` is a RunContext (or anything with its
+    ``buffer``); returns a copy of ``lines`` (CPU arrays in the file's order) with
+    ``buffer``, ``segments``, ``n_segments`` and ``segment_cuts`` set.
     """
-    pts = lines.points if len(lines.points) else np.zeros((1, 3), np.float32)
-    buf = ctx.buffer(np.ascontiguousarray(pts, np.float32).tobytes())
-    starts, cuts = lines.segment_starts(lines.preview_order())
+    order = lines.preview_order()
+    lengths = lines.lengths[order].astype(np.int64)
+    offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64) if len(lengths) else np.zeros(0, np.int64)
+    total = int(lengths.sum())
+    if total:
+        src = np.repeat(lines.offsets[order].astype(np.int64) - offsets, lengths) + np.arange(total, dtype=np.int64)
+        pts = np.ascontiguousarray(lines.points[src], np.float32)
+        del src
+    else:
+        pts = np.zeros((1, 3), np.float32)
+    buf = ctx.buffer(pts.tobytes())
+    starts, cuts = StreamlinesData(pts[:total], offsets, lengths).segment_starts()
+    del pts
     seg = ctx.buffer(starts.tobytes() if len(starts) else np.zeros(1, np.uint32).tobytes())
     return StreamlinesData(lines.points, lines.offsets, lines.lengths, buf, lines.source, seg, len(starts), cuts)
 

@@ -10,6 +10,7 @@ input, never the other way round.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any, Optional
 
@@ -232,9 +233,9 @@ class StreamlinesData:
     buffer : moderngl.Buffer or None
         ``points`` uploaded once (float32 xyz, tightly packed), for vertex pulling.
     segments : moderngl.Buffer or None
-        uint32 index of the first point of every segment (a point and the next one of
-        the same streamline), uploaded once, streamline by streamline in the order of
-        `preview_order`.
+        uint32 index into ``buffer`` of the first point of every segment (a point and
+        the next one of the same streamline), uploaded once.  The GPU copies hold the
+        streamlines in the order of `preview_order` (see `inkgraph.meshes.streamlines_to_gpu`).
     n_segments : int
     segment_cuts : (S,) int64 ndarray or None
         Segments in ``segments`` up to and including each streamline of that order, so
@@ -279,8 +280,10 @@ class StreamlinesData:
     def n_streamlines(self) -> int:
         return int(len(self.lengths))
 
-    @property
+    @functools.cached_property
     def bounds(self) -> np.ndarray:
+        """(2, 3) world bounds of the points, computed once: every frame's camera asks,
+        and a pass over 20 million points takes a second or more."""
         if len(self.points) == 0:
             return np.full((2, 3), np.nan)
         return np.stack([self.points.min(0), self.points.max(0)]).astype(float)

@@ -36,7 +36,7 @@ class FiberRender(Node):
         halo_depth: float = Field(4.0, ge=0, le=200, description="How far back (mm) the halo's edge is pushed: larger separates more.")
         depth_cue: float = Field(0.4, ge=0, lt=1, description="Fraction of the width lost at the far end of the scene.")
         lod_segments: int = Field(
-            400_000, ge=0, le=1_000_000_000,
+            300_000, ge=0, le=1_000_000_000,
             description="Level of detail: an interactive preview (the editor) draws at most this many segments, "
             "whole streamlines evenly spread over the bundles, the same ones every frame; 0 = all. "
             "Final renders draw every streamline.",

@@ -87,6 +87,20 @@ def test_segments_are_ordered_by_whole_streamlines_in_a_fixed_shuffle():
         assert list(starts[: cuts[k]]) == expected
 
 
+def test_the_gpu_copy_holds_whole_streamlines_one_after_the_other_in_the_shuffle(gl):
+    rng = np.random.default_rng(5)
+    lines = [rng.normal(size=(int(n), 3)) * 10 for n in rng.integers(1, 6, 25)]
+    s = _lines(lines)
+    pts = np.frombuffer(s.buffer.read(), np.float32).reshape(-1, 3)
+    seg = np.frombuffer(s.segments.read(), np.uint32)[: s.n_segments]
+    order = s.preview_order()
+    expected = np.concatenate([np.asarray(lines[j], np.float32) for j in order])
+    assert np.array_equal(pts[: len(expected)], expected)                  # points in the shuffle's order
+    pairs = np.concatenate([np.stack([l[:-1], l[1:]], 1) for l in (np.asarray(lines[j], np.float32) for j in order) if len(l) > 1])
+    assert np.array_equal(np.stack([pts[seg], pts[seg + 1]], 1), pairs)   # every segment, in that order
+    assert list(s.segment_cuts) == list(np.cumsum([max(len(lines[j]) - 1, 0) for j in order]))
+
+
 def _rows(ink: np.ndarray) -> int:
     """Separate horizontal lines in an ink image."""
     inked = ink.any(axis=1)
