@@ -434,6 +434,11 @@ def test_untitled_autosaves_are_offered_at_start(tmp_path):
     assert m2.untitled_recoveries() == []  # taken over by this session
 
 
+def test_models_made_in_one_millisecond_keep_their_own_autosaves(tmp_path):
+    models = [EditorModel(recovery_root=tmp_path) for _ in range(20)]   # far faster than 1 ms apart
+    assert len({m.recovery_path for m in models}) == 20
+
+
 def test_corrupt_recovery_file_is_ignored(model, tmp_path):
     model.set_param("hatch", "spacing", 11.0)
     rec = model.autosave()

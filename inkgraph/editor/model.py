@@ -16,6 +16,7 @@ redo restore exactly what was there, node order, positions and parameters includ
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import os
 import re
@@ -85,6 +86,15 @@ def _snake(name: str) -> str:
     return re.sub(r"(?<=[a-z0-9])([A-Z])", r"_\1", name).lower()
 
 
+_SESSIONS = itertools.count(1)
+
+
+def _new_session() -> str:
+    """A name for this model's untitled autosave: process, time and a counter, so two
+    models made in one millisecond (tests, scripts) never share a recovery file."""
+    return f"{os.getpid()}-{int(time.time() * 1000)}-{next(_SESSIONS)}"
+
+
 class EditorModel:
     """The graph being edited, with its undo stack, selection, file and recovery file.
 
@@ -115,7 +125,7 @@ class EditorModel:
         self._state = 0  # serial of the command the graph is at (0: as loaded)
         self._saved_state = 0
         self._autosaved_revision = 0
-        self._session = f"{os.getpid()}-{int(time.time() * 1000)}"
+        self._session = _new_session()
 
     # ------------------------------------------------------------------ files
     @classmethod
@@ -155,7 +165,7 @@ class EditorModel:
         self._redo.clear()
         self._state = self._saved_state = 0
         self.pending_recovery = None
-        self._session = f"{os.getpid()}-{int(time.time() * 1000)}"
+        self._session = _new_session()
         self._changed()
         self._autosaved_revision = self.revision
 
