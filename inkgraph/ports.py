@@ -99,7 +99,7 @@ class VolumeData:
     affine: np.ndarray
     source: str = ""
     _texture: Any = field(default=None, repr=False)
-    _smoothed: dict = field(default_factory=dict, repr=False)
+    _derived: dict = field(default_factory=dict, repr=False)   # smoothed copies, boxes: computed once
 
     def smoothed(self, sigma: float) -> "VolumeData":
         """This volume Gaussian-smoothed by ``sigma`` voxels, computed once per sigma.
@@ -109,13 +109,30 @@ class VolumeData:
         """
         if sigma <= 0:
             return self
-        key = float(sigma)
-        if key not in self._smoothed:
+        key = ("smoothed", float(sigma))
+        if key not in self._derived:
             from scipy.ndimage import gaussian_filter
 
-            array = gaussian_filter(self.array, key, mode="nearest").astype(np.float32)
-            self._smoothed[key] = VolumeData(array, self.affine, self.source)
-        return self._smoothed[key]
+            array = gaussian_filter(self.array, float(sigma), mode="nearest").astype(np.float32)
+            self._derived[key] = VolumeData(array, self.affine, self.source)
+        return self._derived[key]
+
+    def index_box_above(self, threshold: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """Voxel-index box ``(lo, hi)`` holding every point where the trilinear
+        interpolation of the volume exceeds ``threshold`` (the voxels above it, widened
+        by one voxel), clipped to the grid; None when no voxel exceeds it.  Computed
+        once per threshold."""
+        key = ("above", float(threshold))
+        if key not in self._derived:
+            idx = np.argwhere(self.array > threshold)
+            if len(idx) == 0:
+                self._derived[key] = None
+            else:
+                shape = np.array(self.array.shape[:3], float)
+                lo = np.maximum(idx.min(0) - 1.0, -0.5)
+                hi = np.minimum(idx.max(0) + 1.0, shape - 0.5)
+                self._derived[key] = (lo, hi)
+        return self._derived[key]
 
     def corners(self) -> np.ndarray:
         """(8, 3) world positions of the voxel grid's corner voxel centres."""
@@ -143,9 +160,10 @@ class VolumeData:
         if self._texture is not None:
             self._texture.release()
             self._texture = None
-        for v in self._smoothed.values():
-            v.release()
-        self._smoothed.clear()
+        for v in self._derived.values():
+            if isinstance(v, VolumeData):
+                v.release()
+        self._derived.clear()
 
 
 @dataclass

@@ -65,7 +65,7 @@ class PlaneMask(Node):
         prog = ctx.program("plane_mask")
         equations = np.zeros((PlanesData.MAX_PLANES, 4), "f4")
         equations[: len(planes)] = planes.equations()
-        polygons, ranges = _polygons(planes, vol)
+        polygons, ranges = _polygons(planes, vol, p.threshold)
         vbo = ctx.ctx.buffer(polygons.tobytes() if len(polygons) else bytes(12))
         vao = ctx.ctx.vertex_array(prog, [(vbo, "3f", "a_position")])
         try:
@@ -125,21 +125,24 @@ class PlaneMask(Node):
         return {"mask": TextureData(mask, cam), "contour": TextureData(contour, cam, display="ink")}
 
 
-def _polygons(planes: PlanesData, volume: VolumeData) -> tuple[np.ndarray, list[tuple[int, int]]]:
-    """Each plane's cross-section of the volume's grid, as triangles.
+def _polygons(planes: PlanesData, volume: VolumeData, threshold: float) -> tuple[np.ndarray, list[tuple[int, int]]]:
+    """Each plane's cross-section of the part of the volume that can pass the test, as triangles.
 
-    The section of a plane and the grid's box (voxel centres +- half a voxel, what the
-    shader accepts) is a convex polygon of 3 to 6 corners, fanned into triangles, so
-    no fragment outside the volume is drawn (a quad over the whole box covered up to
-    four times the section on screen).
+    That part is the voxel-index box around the values above ``threshold`` (within the
+    grid's box, voxel centres +- half a voxel, what the shader accepts).  Its section
+    with a plane is a convex polygon of 3 to 6 corners, fanned into triangles, so no
+    fragment is drawn where the volume test must fail (a quad over the whole grid
+    covered up to four times the brain's section on screen).
 
     Returns
     -------
     vertices : (V, 3) float32
     ranges : list of (first, count) per plane; count 0 where the plane misses the volume.
     """
-    shape = np.array(volume.array.shape[:3], float)
-    lo, hi = -0.5 * np.ones(3), shape - 0.5
+    box_ijk = volume.index_box_above(threshold)
+    if box_ijk is None:
+        return np.zeros((0, 3), "f4"), [(0, 0)] * len(planes)
+    lo, hi = box_ijk
     ijk = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
     box = ijk @ volume.affine[:3, :3].T + volume.affine[:3, 3]
     # the 12 edges join corners that differ in one index bit
