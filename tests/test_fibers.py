@@ -159,3 +159,29 @@ def test_halo_thins_the_hatching_near_fibers(gl):
     assert near.sum() > 200 and far.sum() > 2000
     assert thinned[near].mean() < 0.8 * plain[near].mean()
     assert thinned[far].mean() == pytest.approx(plain[far].mean(), abs=1e-9)
+
+
+@pytest.mark.parametrize("width", [8.0, 14.0, 30.0])
+def test_halo_is_the_fiber_fraction_of_its_5x5_grid(gl, width):
+    h, w = 96, 120
+    rng = np.random.default_rng(int(width))
+    cover = np.zeros((h, w), bool)
+    for _ in range(12):                                  # blobs and strokes of "fiber"
+        y, x = rng.integers(0, h), rng.integers(0, w)
+        cover[max(0, y - 3): y + 4, max(0, x - 8): x + 9] = True
+    img = np.zeros((h, w, 4), np.uint8)
+    img[..., 1] = cover * 255
+    cam = testing.camera([np.array([[-50, -50, -50], [50, 50, 50.0]])], (w, h))
+    halo = testing.read(testing.run_node(Halo({"width": width}), camera=cam, fibers=testing.texture(img))["halo"])[..., 0]
+    # CPU reference: a grid step of width / 2 pixels, nearest texel, clamped at the frame
+    step = width * cam.pixel_scale / 2.0
+    rows = np.flipud(cover)                              # GL rows: bottom first
+    ys, xs = np.mgrid[0:h, 0:w] + 0.5
+    hits = np.zeros((h, w))
+    for dy in range(-2, 3):
+        for dx in range(-2, 3):
+            yi = np.clip(np.floor(ys + dy * step), 0, h - 1).astype(int)
+            xi = np.clip(np.floor(xs + dx * step), 0, w - 1).astype(int)
+            hits += rows[yi, xi]
+    expected = np.flipud(np.round(hits / 25.0 * 255.0))
+    assert np.abs(halo.astype(int) - expected).max() <= 1
