@@ -21,6 +21,7 @@ __all__ = [
     "PORT_TYPES",
     "port_type",
     "VolumeData",
+    "index_box_corners",
     "MeshData",
     "StreamlinesData",
     "GBufferData",
@@ -81,6 +82,16 @@ class Camera:
         return np.ascontiguousarray(matrix.T, dtype="f4").tobytes()
 
 
+def index_box_corners(affine: np.ndarray, lo, hi) -> np.ndarray:
+    """(8, 3) world positions of the corners of the voxel-index box ``[lo, hi]``.
+
+    Corner ``k`` takes ``hi`` on the axes whose bit is set: 4 for i, 2 for j, 1 for k,
+    so two corners differing in one bit share an edge.
+    """
+    ijk = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])], float)
+    return ijk @ np.asarray(affine)[:3, :3].T + np.asarray(affine)[:3, 3]
+
+
 @dataclass
 class VolumeData:
     """A scalar 3D volume placed in world RAS millimetres.
@@ -134,16 +145,10 @@ class VolumeData:
                 self._derived[key] = (lo, hi)
         return self._derived[key]
 
-    def corners(self) -> np.ndarray:
-        """(8, 3) world positions of the voxel grid's corner voxel centres."""
-        shape = np.array(self.array.shape[:3]) - 1
-        corners = np.array([[i, j, k] for i in (0, shape[0]) for j in (0, shape[1]) for k in (0, shape[2])], float)
-        return corners @ self.affine[:3, :3].T + self.affine[:3, 3]
-
     @property
     def bounds(self) -> np.ndarray:
         """(2, 3) world-space axis-aligned bounds of the voxel grid's corners."""
-        world = self.corners()
+        world = index_box_corners(self.affine, np.zeros(3), np.array(self.array.shape[:3]) - 1)
         return np.stack([world.min(0), world.max(0)])
 
     def texture(self, ctx):

@@ -9,7 +9,7 @@ from pydantic import Field
 
 from inkgraph.meshes import add_preview_lod, marching_cubes_world, mesh_to_gpu
 from inkgraph.node import Input, Node, NodeParams, Output
-from inkgraph.ports import MeshData
+from inkgraph.ports import MeshData, index_box_corners
 
 from .mc_tables import triangle_table
 
@@ -109,7 +109,5 @@ class IsoExtract(Node):
             counter.release()
         # bounds from the voxels above the threshold (CPU-born data), one voxel of slack
         idx = np.argwhere(array > p.threshold)
-        corners = np.stack([idx.min(0) - 1, idx.max(0) + 1]).astype(float)
-        box = np.array([[i, j, k] for i in corners[:, 0] for j in corners[:, 1] for k in corners[:, 2]])
-        world = box @ affine[:3, :3].T + affine[:3, 3]
+        world = index_box_corners(affine, idx.min(0) - 1, idx.max(0) + 1)
         return MeshData(out, n * 3, np.stack([world.min(0), world.max(0)]), p.object_id, self.id)

@@ -7,7 +7,7 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from inkgraph.node import Input, Node, NodeParams, Output
-from inkgraph.ports import PlanesData, TextureData, VolumeData
+from inkgraph.ports import PlanesData, TextureData, VolumeData, index_box_corners
 
 __all__ = ["PlaneMask"]
 
@@ -143,8 +143,7 @@ def _polygons(planes: PlanesData, volume: VolumeData, threshold: float) -> tuple
     if box_ijk is None:
         return np.zeros((0, 3), "f4"), [(0, 0)] * len(planes)
     lo, hi = box_ijk
-    ijk = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-    box = ijk @ volume.affine[:3, :3].T + volume.affine[:3, 3]
+    box = index_box_corners(volume.affine, lo, hi)
     # the 12 edges join corners that differ in one index bit
     edges = [(a, a | bit) for a in range(8) for bit in (1, 2, 4) if not a & bit]
     vertices, ranges, first = [], [], 0
