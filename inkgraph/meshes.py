@@ -5,7 +5,7 @@ import numpy as np
 
 from .ports import MeshData, StreamlinesData
 
-__all__ = ["marching_cubes_world", "vertex_normals", "mesh_to_gpu", "streamlines_to_gpu", "add_preview_lod"]
+__all__ = ["marching_cubes_world", "vertex_normals", "mesh_to_gpu", "hull_points", "streamlines_to_gpu", "add_preview_lod"]
 
 
 def marching_cubes_world(array: np.ndarray, affine: np.ndarray, level: float, step: int = 1):
@@ -55,7 +55,24 @@ def mesh_to_gpu(ctx, verts: np.ndarray, faces: np.ndarray, normals: np.ndarray |
     index = np.ascontiguousarray(faces, np.uint32)
     bounds = np.stack([verts.min(0), verts.max(0)])
     return MeshData(ctx.buffer(data.tobytes()), len(data), bounds, object_id, name,
-                    index=ctx.buffer(index.tobytes()), n_indices=index.size)
+                    index=ctx.buffer(index.tobytes()), n_indices=index.size, hull=hull_points(verts))
+
+
+def hull_points(verts: np.ndarray) -> np.ndarray | None:
+    """The vertices of the convex hull of ``(N, 3)`` points, or None when it is flat.
+
+    A few hundred points that project, in any view, to the same screen box as the
+    whole mesh (qhull takes some 25 ms for 130 000 points, once per mesh).
+    """
+    from scipy.spatial import ConvexHull, QhullError
+
+    v = np.asarray(verts, float)
+    if len(v) < 4:
+        return None
+    try:
+        return v[ConvexHull(v).vertices]
+    except (QhullError, ValueError):   # coplanar or degenerate: the bounds' corners serve
+        return None
 
 
 def streamlines_to_gpu(ctx, lines: StreamlinesData) -> StreamlinesData:

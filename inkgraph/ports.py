@@ -11,6 +11,7 @@ input, never the other way round.
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass, field
 from typing import Any, Optional
 
@@ -22,6 +23,9 @@ __all__ = [
     "port_type",
     "VolumeData",
     "index_box_corners",
+    "Region",
+    "union_regions",
+    "resize_region",
     "MeshData",
     "StreamlinesData",
     "GBufferData",
@@ -80,6 +84,81 @@ class Camera:
     def gl(self, matrix: np.ndarray) -> bytes:
         """A matrix as the column-major float32 bytes a GLSL ``mat4`` uniform takes."""
         return np.ascontiguousarray(matrix.T, dtype="f4").tobytes()
+
+    def screen_region(self, points: np.ndarray) -> "Region | None":
+        """Framebuffer pixels that can show anything inside the convex hull of ``points``.
+
+        Parameters
+        ----------
+        points : (N, 3) ndarray
+            World positions (the vertices of a mesh's convex hull, or its box's corners).
+
+        Returns
+        -------
+        region : (x0, y0, x1, y1) or None
+            A `Region` of this framebuffer (one pixel of slack), empty when the hull
+            projects off the frame; None when the hull reaches behind the eye, where a
+            projection is unbounded.  A projective map keeps the hull of points in
+            front of the eye convex, so whatever lies inside it, clipped or not, lands
+            within the projected points' box.
+        """
+        p = np.asarray(points, float).reshape(-1, 3)
+        if not len(p):
+            return (0, 0, 0, 0)
+        clip = np.c_[p, np.ones(len(p))] @ self.view_proj.T
+        w = clip[:, 3]
+        if not np.all(w > 1e-6 * np.abs(w).max()):
+            return None
+        ndc = clip[:, :2] / w[:, None]
+        width, height = self.size
+        x = (ndc[:, 0] * 0.5 + 0.5) * width
+        y = (ndc[:, 1] * 0.5 + 0.5) * height
+        x0, x1 = max(0, math.floor(x.min()) - 1), min(width, math.ceil(x.max()) + 1)
+        y0, y1 = max(0, math.floor(y.min()) - 1), min(height, math.ceil(y.max()) + 1)
+        if x1 <= x0 or y1 <= y0:
+            return (0, 0, 0, 0)
+        return (x0, y0, x1, y1)
+
+
+Region = tuple[int, int, int, int]
+"""Framebuffer pixels ``(x0, y0, x1, y1)``: GL's lower-left origin, ``x1`` and ``y1`` exclusive.
+
+A view-dependent result with a region holds, outside it, exactly what its node gives a
+background pixel (its clear value), so a later screen pass can draw that region alone
+(a scissor) and clear the rest: on a software rasteriser each pass costs in proportion
+to the pixels it shades.  None stands for the whole frame.
+"""
+
+
+def union_regions(regions, size: tuple[int, int]) -> Region | None:
+    """The smallest region of a ``size`` frame holding all of ``regions`` (None if any is None)."""
+    regions = list(regions)
+    if any(r is None for r in regions):
+        return None
+    boxes = [r for r in regions if r[2] > r[0] and r[3] > r[1]]
+    if not boxes:
+        return (0, 0, 0, 0)
+    x0, y0 = min(r[0] for r in boxes), min(r[1] for r in boxes)
+    x1, y1 = max(r[2] for r in boxes), max(r[3] for r in boxes)
+    return (max(0, x0), max(0, y0), min(size[0], x1), min(size[1], y1))
+
+
+def resize_region(region: Region | None, src: tuple[int, int], dst: tuple[int, int]) -> Region | None:
+    """``region`` of a ``src``-sized frame, widened to whole pixels of a ``dst``-sized one.
+
+    One pixel of slack each side, for the rounding of a pass that reads the other size.
+    """
+    if region is None or tuple(src) == tuple(dst):
+        return region
+    if region[2] <= region[0] or region[3] <= region[1]:
+        return (0, 0, 0, 0)
+    sx, sy = dst[0] / src[0], dst[1] / src[1]
+    return (
+        max(0, math.floor(region[0] * sx) - 1),
+        max(0, math.floor(region[1] * sy) - 1),
+        min(dst[0], math.ceil(region[2] * sx) + 1),
+        min(dst[1], math.ceil(region[3] * sy) + 1),
+    )
 
 
 def index_box_corners(affine: np.ndarray, lo, hi) -> np.ndarray:
@@ -197,6 +276,10 @@ class MeshData:
     lod : MeshData or None
         A coarser version of the same surface that interactive previews draw instead
         (level of detail for large meshes); None: previews draw this one.
+    hull : (K, 3) ndarray or None
+        Points whose convex hull holds the mesh (the vertices of its convex hull), from
+        which `Camera.screen_region` finds the pixels it can cover; None: the corners
+        of ``bounds`` serve.
     """
 
     buffer: Any
@@ -207,6 +290,7 @@ class MeshData:
     index: Any = None
     n_indices: int = 0
     lod: Optional["MeshData"] = None
+    hull: Any = None
 
     def for_frame(self, preview: bool) -> "MeshData":
         """The mesh a frame draws: the level of detail in a preview, when there is one."""
@@ -239,6 +323,14 @@ class MeshData:
     def draw_count(self) -> int:
         """Vertices a draw call of this mesh processes (indices when indexed)."""
         return self.n_indices if self.index is not None else self.n_vertices
+
+    def outline_points(self) -> np.ndarray:
+        """``(K, 3)`` points whose convex hull holds the mesh: ``hull``, or the bounds' corners."""
+        if self.hull is not None:
+            return self.hull
+        if self.empty:
+            return np.zeros((0, 3))
+        return index_box_corners(np.eye(4), *self.bounds)
 
 
 @dataclass
@@ -325,12 +417,15 @@ class GBufferData:
     depth : moderngl.Texture
         The depth attachment (window-space depth, 0..1).
     camera : Camera
+    region : Region or None
+        The pixels the surfaces may cover; outside it every target holds background.
     """
 
     position: Any
     normal: Any
     depth: Any
     camera: Camera
+    region: Optional[Region] = None
 
     @property
     def size(self) -> tuple[int, int]:
@@ -346,11 +441,17 @@ class TextureData:
     texture : moderngl.Texture
     camera : Camera or None
         The camera of the view it was rendered for, when view-dependent.
+    display : str
+        "ink": 1 means ink, shown dark on white when looked at; "value" otherwise.
+    region : Region or None
+        Pixels outside which the texture holds what its node gives background pixels;
+        None: it may differ anywhere.
     """
 
     texture: Any
     camera: Camera | None = None
-    display: str = "value"  # "ink": 1 means ink, shown dark on white when looked at
+    display: str = "value"
+    region: Optional[Region] = None
 
     @property
     def size(self) -> tuple[int, int]:

@@ -8,7 +8,7 @@ from pydantic import Field
 
 from inkgraph.errors import ParamError
 from inkgraph.node import Input, Node, NodeParams, Output
-from inkgraph.ports import TextureData
+from inkgraph.ports import TextureData, resize_region, union_regions
 from inkgraph.view import Vec3
 
 __all__ = ["Composite"]
@@ -74,8 +74,12 @@ class Composite(Node):
             if len(group) > MAX_LAYERS:
                 raise ParamError(f"{len(group)} ink layers linked into {name!r}; Composite takes at most {MAX_LAYERS}")
         context = bool(layers or cut is not None or cut_ink)
-        # the context pass writes every pixel; only a fibers-only composite needs a clear
-        with ctx.target([img], clear=None if context else (*p.paper, 1.0)):
+        marks = [*layers, *cut_ink] + ([cut] if cut is not None else [])
+        # where no layer holds anything but background the context pass would give paper:
+        # clear to it and shade the layers' region alone (None: every pixel)
+        region = union_regions((resize_region(t.region, t.texture.size, size) for t in marks), size) if context else None
+        paper = (*p.paper, 1.0)
+        with ctx.target([img], clear=paper if region is not None or not context else None):
             if context:
                 same = all(tuple(t.texture.size) == tuple(size) for t in [*layers, *cut_ink])
                 prog = ctx.program("composite", {"BINARY": binary, "LAYERS": len(layers), "CUT": cut is not None,
@@ -93,8 +97,8 @@ class Composite(Node):
                     t_cut=cut_unit,
                     t_cut_ink=np.array(cut_units, "i4").tobytes(),
                 )
-                ctx.gpu.draw_fullscreen(prog)
-                for t in [*layers, *cut_ink] + ([cut] if cut is not None else []):
+                ctx.gpu.draw_fullscreen(prog, region)
+                for t in marks:
                     t.texture.filter = (ctx.ctx.NEAREST, ctx.ctx.NEAREST)
             if fibers is not None:
                 fprog = ctx.program("composite_fibers")

@@ -124,9 +124,10 @@ class HatchLayer(Node):
                 u_dark_gain=p.dark_gain,
                 u_objects=mask.tobytes(),
             )
-            ctx.gpu.draw_fullscreen(prog)
+            # background pixels get no ink: only the surfaces' region is shaded
+            ctx.gpu.draw_fullscreen(prog, gbuffer.region)
             gbuffer.position.filter = (ctx.ctx.NEAREST, ctx.ctx.NEAREST)
-        return {"ink": TextureData(ink, cam, display="ink")}
+        return {"ink": TextureData(ink, cam, display="ink", region=gbuffer.region)}
 
     def screen_margin(self, camera) -> float:
         p = self.params

@@ -5,7 +5,7 @@ import numpy as np
 from pydantic import Field
 
 from inkgraph.node import Input, Node, NodeParams, Output
-from inkgraph.ports import TextureData
+from inkgraph.ports import TextureData, resize_region
 
 __all__ = ["SSAO", "ssao_kernel"]
 
@@ -64,10 +64,13 @@ class SSAO(Node):
         out_size = ((w + 1) // 2, (h + 1) // 2) if p.half_resolution else (w, h)
         ao = ctx.texture(out_size, 1, "f1")
         kernel = ssao_kernel(p.samples)
+        # outside the surfaces' region every pixel is background: lit, at depth 0
+        region = resize_region(gbuffer.region, (w, h), out_size)
+        background = None if region is None else (1.0, 0.0, 0.0, 0.0)
         with ctx.scratch(out_size, 2, "f2") as scratch:
             raw = scratch if p.denoise else ao
             prog = ctx.program("ssao", {"WITH_DEPTH": p.denoise, "SAMPLES": p.samples})
-            with ctx.target([raw]):
+            with ctx.target([raw], clear=background):
                 gbuffer.position.use(0)
                 gbuffer.normal.use(1)
                 ctx.gpu.set_uniforms(
@@ -86,10 +89,10 @@ class SSAO(Node):
                     u_rim_power=p.rim_power,
                     u_tile_origin=tuple(o // 2 if p.half_resolution else o for o in cam.tile_origin),
                 )
-                ctx.gpu.draw_fullscreen(prog)
+                ctx.gpu.draw_fullscreen(prog, region)
             if p.denoise:
                 blur = ctx.program("ssao_denoise")
-                with ctx.target([ao]):
+                with ctx.target([ao], clear=background):
                     raw.use(0)
                     ctx.gpu.set_uniforms(
                         blur,
@@ -97,6 +100,6 @@ class SSAO(Node):
                         u_size=(float(out_size[0]), float(out_size[1])),
                         u_depth_tolerance=p.radius,
                     )
-                    ctx.gpu.draw_fullscreen(blur)
+                    ctx.gpu.draw_fullscreen(blur, region)
         ao.filter = (ctx.ctx.LINEAR, ctx.ctx.LINEAR)
-        return {"ao": TextureData(ao, cam)}
+        return {"ao": TextureData(ao, cam, region=region)}

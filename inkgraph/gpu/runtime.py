@@ -169,8 +169,24 @@ class GPURuntime:
         """Bind the context's default framebuffer (never leave a released one bound)."""
         self._home.use()
 
-    def draw_fullscreen(self, program: moderngl.Program) -> None:
-        self.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
+    def draw_fullscreen(self, program: moderngl.Program, region: tuple[int, int, int, int] | None = None) -> None:
+        """Run ``program`` over the bound framebuffer, or over its ``region`` alone.
+
+        ``region`` is ``(x0, y0, x1, y1)`` pixels (GL's lower-left origin, exclusive
+        ends), drawn through a scissor; the pixels outside keep what they held.  An
+        empty region draws nothing.
+        """
+        if region is None:
+            self.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
+            return
+        x0, y0, x1, y1 = region
+        if x1 <= x0 or y1 <= y0:
+            return
+        self.ctx.scissor = (x0, y0, x1 - x0, y1 - y0)
+        try:
+            self.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
+        finally:
+            self.ctx.scissor = None
 
     # ---------------------------------------------------------------- errors
     def check_error(self, where: str) -> None:
