@@ -26,6 +26,7 @@ __all__ = [
     "Region",
     "union_regions",
     "resize_region",
+    "grow_region",
     "MeshData",
     "StreamlinesData",
     "GBufferData",
@@ -141,6 +142,18 @@ def union_regions(regions, size: tuple[int, int]) -> Region | None:
     x0, y0 = min(r[0] for r in boxes), min(r[1] for r in boxes)
     x1, y1 = max(r[2] for r in boxes), max(r[3] for r in boxes)
     return (max(0, x0), max(0, y0), min(size[0], x1), min(size[1], y1))
+
+
+def grow_region(region: Region | None, margin: float, size: tuple[int, int]) -> Region | None:
+    """``region`` widened by ``margin`` pixels each side (rounded up), within a ``size`` frame.
+
+    For a pass whose marks reach past what it reads (strips drawn around lines, a
+    neighbourhood's samples).  An empty region stays empty.
+    """
+    if region is None or region[2] <= region[0] or region[3] <= region[1]:
+        return region
+    m = math.ceil(margin)
+    return (max(0, region[0] - m), max(0, region[1] - m), min(size[0], region[2] + m), min(size[1], region[3] + m))
 
 
 def resize_region(region: Region | None, src: tuple[int, int], dst: tuple[int, int]) -> Region | None:

@@ -119,6 +119,7 @@ class Composite(Node):
                     u_paper=tuple(p.paper),
                     u_size=(float(size[0]), float(size[1])),
                 )
-                ctx.gpu.draw_fullscreen(fprog)
+                # only covered pixels change (the shader discards the rest)
+                ctx.gpu.draw_fullscreen(fprog, resize_region(fibers.region, fibers.texture.size, size))
         return {"image": TextureData(img, cam)}
 

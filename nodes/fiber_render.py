@@ -6,7 +6,7 @@ import numpy as np
 from pydantic import Field
 
 from inkgraph.node import Input, Node, NodeParams, Output
-from inkgraph.ports import TextureData
+from inkgraph.ports import TextureData, grow_region, index_box_corners
 
 __all__ = ["FiberRender"]
 
@@ -84,4 +84,13 @@ class FiberRender(Node):
                 ctx.ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
                 ctx.gpu.fullscreen(prog).render(moderngl.TRIANGLES, vertices=6 * self.drawn_segments(streamlines, ctx.preview))
                 ctx.ctx.disable(moderngl.DEPTH_TEST)
-        return {"fibers": TextureData(color, cam), "depth": TextureData(depth_out, cam)}
+        # the strips reach about half a width past their lines (a whole width of slack)
+        region = self.screen_region(cam, streamlines)
+        return {"fibers": TextureData(color, cam, region=region), "depth": TextureData(depth_out, cam, region=region)}
+
+    def screen_region(self, cam, streamlines):
+        """The pixels this frame's strips can cover: the streamlines' box on screen, widened."""
+        if not streamlines.n_segments:
+            return (0, 0, 0, 0)
+        lo, hi = streamlines.bounds
+        return grow_region(cam.screen_region(index_box_corners(np.eye(4), lo, hi)), self.params.width * cam.pixel_scale + 1, cam.size)

@@ -4,7 +4,7 @@ from __future__ import annotations
 from pydantic import Field
 
 from inkgraph.node import Input, Node, NodeParams, Output
-from inkgraph.ports import TextureData
+from inkgraph.ports import TextureData, grow_region
 
 __all__ = ["Halo"]
 
@@ -33,10 +33,13 @@ class Halo(Node):
         size = fibers.size
         out = ctx.texture(size, 1, "f1")
         prog = ctx.program("halo")
-        with ctx.target([out]):
+        extent = self.params.width * cam.pixel_scale
+        # the grid reaches `extent` pixels: beyond that around the fibers' region, no halo
+        region = grow_region(fibers.region, extent + 1, size)
+        with ctx.target([out], clear=None if region is None else (0.0, 0.0, 0.0, 0.0)):
             fibers.texture.filter = (ctx.ctx.NEAREST, ctx.ctx.NEAREST)
             fibers.texture.use(0)
-            ctx.gpu.set_uniforms(prog, t_fibers=0, u_size=(float(size[0]), float(size[1])), u_extent=self.params.width * cam.pixel_scale)
-            ctx.gpu.draw_fullscreen(prog)
+            ctx.gpu.set_uniforms(prog, t_fibers=0, u_size=(float(size[0]), float(size[1])), u_extent=extent)
+            ctx.gpu.draw_fullscreen(prog, region)
         out.filter = (ctx.ctx.LINEAR, ctx.ctx.LINEAR)
-        return {"halo": TextureData(out, cam)}
+        return {"halo": TextureData(out, cam, region=region)}

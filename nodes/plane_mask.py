@@ -66,6 +66,8 @@ class PlaneMask(Node):
         equations = np.zeros((PlanesData.MAX_PLANES, 4), "f4")
         equations[: len(planes)] = planes.equations()
         polygons, ranges = _polygons(planes, vol, p.threshold)
+        # the cut faces lie within the planes' sections: the pixels they can cover
+        region = cam.screen_region(polygons)
         vbo = ctx.ctx.buffer(polygons.tobytes() if len(polygons) else bytes(12))
         vao = ctx.ctx.vertex_array(prog, [(vbo, "3f", "a_position")])
         try:
@@ -121,8 +123,9 @@ class PlaneMask(Node):
                     u_contour_radius=p.contour_width * cam.pixel_scale / 2.0,
                     u_outline_radius=p.outline_width * cam.pixel_scale,
                 )
-                ctx.gpu.draw_fullscreen(cprog)
-        return {"mask": TextureData(mask, cam), "contour": TextureData(contour, cam, display="ink")}
+                # the lines lie on the cut faces (the shader discards elsewhere)
+                ctx.gpu.draw_fullscreen(cprog, region)
+        return {"mask": TextureData(mask, cam, region=region), "contour": TextureData(contour, cam, display="ink", region=region)}
 
 
 def _polygons(planes: PlanesData, volume: VolumeData, threshold: float) -> tuple[np.ndarray, list[tuple[int, int]]]:
@@ -147,7 +150,7 @@ def _polygons(planes: PlanesData, volume: VolumeData, threshold: float) -> tuple
     # the 12 edges join corners that differ in one index bit
     edges = [(a, a | bit) for a in range(8) for bit in (1, 2, 4) if not a & bit]
     vertices, ranges, first = [], [], 0
-    for point, n in planes.planes:
+    for k_plane, (point, n) in enumerate(planes.planes):
         n = np.asarray(n, float)
         d = box @ n - float(np.dot(point, n))
         hits = []
@@ -166,11 +169,37 @@ def _polygons(planes: PlanesData, volume: VolumeData, threshold: float) -> tuple
         u /= np.linalg.norm(u)
         v = np.cross(n, u)
         ring = hits[np.argsort(np.arctan2((hits - centre) @ v, (hits - centre) @ u))]
+        # what the other planes cut away is never drawn (the shader discards it anyway)
+        for j, (other, m) in enumerate(planes.planes):
+            if j != k_plane:
+                ring = _clip_ring(ring, np.asarray(m, float), float(np.dot(other, m)) + _CLIP_SLACK_MM)
+        if len(ring) < 3:
+            ranges.append((first, 0))
+            continue
         tris = [x for k in range(1, len(ring) - 1) for x in (ring[0], ring[k], ring[k + 1])]
         vertices.extend(tris)
         ranges.append((first, len(tris)))
         first += len(tris)
     return np.asarray(vertices, "f4").reshape(-1, 3), ranges
+
+
+# The CPU clip of a section by the other planes stays this far outside them, so that the
+# shader's own test decides every pixel at the line where two cuts meet.
+_CLIP_SLACK_MM = 0.5
+
+
+def _clip_ring(ring: np.ndarray, n: np.ndarray, d: float) -> np.ndarray:
+    """The part of the convex polygon ``ring`` (K, 3) where ``n . x <= d`` (Sutherland-Hodgman)."""
+    out = []
+    s = ring @ n - d
+    for i in range(len(ring)):
+        j = (i + 1) % len(ring)
+        if s[i] <= 0:
+            out.append(ring[i])
+        if (s[i] <= 0) != (s[j] <= 0):
+            t = s[i] / (s[i] - s[j])
+            out.append(ring[i] + t * (ring[j] - ring[i]))
+    return np.asarray(out).reshape(-1, 3)
 
 
 def _set(prog, name, value):

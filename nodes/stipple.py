@@ -179,4 +179,5 @@ class Stipple(Node):
                     ctx.ctx.disable(moderngl.BLEND | moderngl.PROGRAM_POINT_SIZE)
                     vao.release()
                     vbo.release()
-        return {"ink": TextureData(ink, cam, display="ink")}
+        # each dot is kept only on its plane's gray matter, inside the mask's region
+        return {"ink": TextureData(ink, cam, display="ink", region=mask.region)}

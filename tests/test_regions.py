@@ -158,3 +158,59 @@ def test_scissored_draw_leaves_no_scissor_behind(gl):
         fbo.release()
     finally:
         tex.release()
+
+
+def _strip(x):
+    return dataclasses.replace(x, region=None)
+
+
+def _in_situ(t1, seg, strip: bool) -> dict:
+    """fig01's chain on a ball: clipped surface, SSAO, hatching thinned by a halo, the cut
+    with stipples, contour and outline, fibers; ``strip``: every region dropped on the way."""
+    from inkgraph.nodes import CuttingPlanes, FiberRender, Halo, PlaneMask, Stipple
+
+    s = _strip if strip else (lambda x: x)
+    sphere = testing.uv_sphere(27.0, rings=32, segments=64)
+    planes = CuttingPlanes({"planes": [{"point": (4.0, 0.0, 0.0), "normal": (-1.0, 0.0, 0.0)}]}).run(None)["planes"]
+    t = np.linspace(-15, 15, 16)
+    lines = testing.make_streamlines([np.stack([t * 0.2 + 8, t, 0.5 * t], 1), np.stack([t, 0 * t + 5, 0 * t - 20], 1)])
+    cam = make_camera(View(azimuth=-40.0, elevation=15.0, zoom=1.6), [t1.bounds], SIZE)
+    gb = s(testing.run_node(GBuffer(), camera=cam, meshes=[sphere], clip=planes)["gbuffer"])
+    ao = s(testing.run_node(SSAO({"radius": 6.0, "half_resolution": True}), camera=cam, gbuffer=gb)["ao"])
+    fib = testing.run_node(FiberRender({"width": 5.0}), camera=cam, streamlines=lines)
+    fibers, depth = s(fib["fibers"]), s(fib["depth"])
+    halo = s(testing.run_node(Halo({"width": 10.0}), camera=cam, fibers=fibers)["halo"])
+    ink = s(testing.run_node(HatchLayer({"spacing": 5.0, "width": 1.5, "lit": 0.99}), camera=cam, gbuffer=gb, ao=ao, halo=halo)["ink"])
+    pm = testing.run_node(PlaneMask({"threshold": 50.0, "contour_width": 1.5, "outline_width": 1.0}), camera=cam,
+                          planes=planes, volume=t1, segmentation=seg, gbuffer=gb)
+    mask, contour = s(pm["mask"]), s(pm["contour"])
+    dots = s(testing.run_node(Stipple({"tone": 0.3}), camera=cam, planes=planes, mask=mask)["ink"])
+    image = testing.run_node(Composite({"style": "screen"}), camera=cam, layers=[ink], cut=mask, cut_ink=[dots, contour],
+                             fibers=fibers, fiber_depth=depth, gbuffer=gb)["image"]
+    parts = {"ao": ao, "fibers": fibers, "depth": depth, "halo": halo, "ink": ink, "mask": mask, "contour": contour, "dots": dots, "image": image}
+    return {k: (v, testing.read(v)) for k, v in parts.items()}
+
+
+def test_the_whole_in_situ_chain_is_unchanged_by_regions(gl):
+    from conftest import sphere_volume
+    from inkgraph.ports import VolumeData
+
+    img = sphere_volume()
+    t1 = VolumeData(np.asarray(img.dataobj, np.float32), img.affine, "ball")
+    seg = VolumeData((t1.array > 50).astype(np.float32) * (np.arange(t1.array.shape[2]) > 20)[None, None, :], img.affine, "gm")
+    try:
+        with_regions, without = _in_situ(t1, seg, strip=False), _in_situ(t1, seg, strip=True)
+    finally:
+        t1.release()
+        seg.release()
+    for name, (tex, a) in with_regions.items():
+        np.testing.assert_array_equal(a, without[name][1], err_msg=name)
+        if tex.region is not None:
+            # everything but background lies inside the region, which is not the whole frame
+            background = a[0, 0] if name != "ao" else 255
+            marked = (a != background).any(-1)
+            assert marked.any(), name
+            assert not (marked & ~_region_mask(tex.region, tex.size)).any(), name
+            x0, y0, x1, y1 = tex.region
+            assert (x1 - x0) * (y1 - y0) < 0.9 * tex.size[0] * tex.size[1], name
+    assert {n for n, (t, _) in with_regions.items() if t.region is None} == {"image"}
