@@ -462,11 +462,15 @@ class Executor:
             return self._tiled(request, output, limit)
         out = output or self.graph.output
         value = self.render(request, [out] if out else None)[out or self.graph.output]
-        return self._read_back(value, out, request.ssaa)
+        return self._read_back(value, out, request.ssaa, request.framebuffer_size)
 
-    def _read_back(self, value, name: str, ssaa: int) -> np.ndarray:
+    def _read_back(self, value, name: str, ssaa: int, frame: tuple[int, int]) -> np.ndarray:
         """The one read-back of a frame: RGBA8 images are resolved on the GPU first, so
-        only the output-size image crosses to the CPU; other outputs go through `to_image`."""
+        only the output-size image crosses to the CPU; other outputs go through `to_image`.
+
+        ``frame`` is the framebuffer's size: an output computed at a lower resolution
+        (SSAO's half resolution) is shown at it, each of its pixels as a block.
+        """
         if isinstance(value, TextureData) and value.components == 4 and value.dtype == "f1":
             tex = value.texture
             if ssaa == 1:
@@ -482,7 +486,7 @@ class Executor:
                 return self.runtime.read_texture(small)
             finally:
                 self.runtime.pool.release(small)
-        return downsample(to_image(value, self.runtime, name), ssaa)
+        return downsample(_fit(to_image(value, self.runtime, name), frame), ssaa)
 
     def screen_margin(self, request: FrameRequest) -> int:
         """Tile overlap: the sum of every node's screen margin, rounded up to a multiple
@@ -512,7 +516,7 @@ class Executor:
                 x1, y1 = min(fw, tx + cw + margin), min(fh, ty + ch + margin)
                 sub = dataclasses.replace(request, tile=(x0, y0, x1 - x0, y1 - y0))
                 out = output or self.graph.output
-                img = self._read_back(self.render(sub, [out])[out], out, s)   # at output resolution
+                img = self._read_back(self.render(sub, [out])[out], out, s, (x1 - x0, y1 - y0))   # at output resolution
                 oy, ox = (ty - y0) // s, (tx - x0) // s
                 result[ty // s : (ty + ch) // s, tx // s : (tx + cw) // s] = img[oy : oy + ch // s, ox : ox + cw // s]
         return result
@@ -569,6 +573,15 @@ def _with_node(e: InkgraphError, nid: str, type_name: str) -> InkgraphError:
         return e
     new = type(e)(f"{prefix} ({type_name}): {e}")
     return new
+
+
+def _fit(img: np.ndarray, frame: tuple[int, int]) -> np.ndarray:
+    """An ``(H, W, C)`` image of a lower-resolution pass, its pixels repeated up to ``frame`` (w, h)."""
+    h, w = img.shape[:2]
+    if (w, h) == tuple(frame) or w >= frame[0] or h >= frame[1]:
+        return img
+    fx, fy = -(-frame[0] // w), -(-frame[1] // h)
+    return np.repeat(np.repeat(img, fy, axis=0), fx, axis=1)[: frame[1], : frame[0]]
 
 
 def downsample(img: np.ndarray, factor: int) -> np.ndarray:

@@ -50,6 +50,23 @@ def test_render_any_node_output(capsys, write_graph, tmp_path, gl):
     assert ao.min() < 250  # occlusion somewhere on the ball's rim
 
 
+@pytest.mark.parametrize("tiled", [False, True])
+def test_a_half_resolution_output_is_written_at_the_requested_size(capsys, write_graph, tmp_path, gl, tiled):
+    doc = ball_graph()
+    doc["nodes"][3]["params"]["half_resolution"] = True
+    g = write_graph(doc)
+    whole, out = tmp_path / "whole.png", tmp_path / "ao.png"
+    assert run(capsys, "render", g, "-o", whole, "--output", "ao.ao", "--size", "150x110", "--ssaa", "2")[0] == 0
+    extra = ["--max-tile", "160"] if tiled else []
+    code, _, err = run(capsys, "render", g, "-o", out, "--output", "ao.ao", "--size", "150x110", "--ssaa", "2", *extra)
+    assert code == 0, err
+    ao = np.asarray(Image.open(out).convert("L")).astype(int)
+    assert ao.shape == (110, 150)
+    # each half-resolution pixel covers one output pixel at ssaa 2: the ball's rim is dark
+    assert ao.min() < 200 and (ao == 255).mean() > 0.3
+    assert (np.abs(ao - np.asarray(Image.open(whole).convert("L")).astype(int)) <= 8).mean() >= 0.99
+
+
 def test_set_overrides_params_and_view(capsys, write_graph, tmp_path, gl):
     g = write_graph(ball_graph())
     a, b = tmp_path / "a.png", tmp_path / "b.png"
