@@ -21,7 +21,8 @@ TILE_MM = 128.0        # side of a level-0 Wang tile on the virtual plane, mm: f
 MAX_DOTS = 4_000_000   # per frame; beyond this the parameters are surely a mistake
 
 
-def stipple_points(camera: Camera, planes: PlanesData, tone: float, dot_size: float, seed: int, mask: np.ndarray | None = None) -> list[np.ndarray]:
+def stipple_points(camera: Camera, planes: PlanesData, tone: float, dot_size: float, seed: int, mask: np.ndarray | None = None,
+                   mask_origin: tuple[int, int] = (0, 0)) -> list[np.ndarray]:
     """The stipple centres of each plane in framebuffer pixels (GL: origin bottom left).
 
     Per plane, a virtual plane facing the viewer is placed through the cutting plane's
@@ -31,7 +32,9 @@ def stipple_points(camera: Camera, planes: PlanesData, tone: float, dot_size: fl
     density gives ``tone`` with dots of ``dot_size`` output pixels.  With ``mask``
     (the plane mask's labels, ``(H, W)`` uint8, GL row order: bottom row first), no
     time is spent on tiles far from a plane's gray matter; the dots that can land
-    there are the same.
+    there are the same.  ``mask`` may be a crop of the frame (everything outside it
+    free of gray matter) whose lower-left pixel is ``mask_origin``, a multiple of
+    `_BlockCover.BLOCK`.
 
     Returns
     -------
@@ -58,7 +61,7 @@ def stipple_points(camera: Camera, planes: PlanesData, tone: float, dot_size: fl
         m = radius + 1.0   # dots just outside the frame reach into it
         rect = ((-m - ax) / tile_px, (-m - ay) / tile_px, (w + m - ax) / tile_px, (h + m - ay) / tile_px)
         tau = ts.tau_for_density(density_px * tile_px * tile_px)
-        where = None if mask is None else _BlockCover(mask == PlanesData.gray_code(k), ax, ay, tile_px)
+        where = None if mask is None else _BlockCover(mask == PlanesData.gray_code(k), ax - mask_origin[0], ay - mask_origin[1], tile_px)
         pts, _ = select_points(ts, rect, tau, tiling_salt(seed, k), where)
         out.append(np.column_stack([ax + pts[:, 0] * tile_px, ay + pts[:, 1] * tile_px]))
     return out
@@ -145,10 +148,18 @@ class Stipple(Node):
         cam = mask.camera or ctx.camera
         size = cam.size
         t0 = time.perf_counter()
-        # the mask read back (bottom row first) lets the CPU skip tiles far from gray matter
-        labels = ctx.gpu.read_texture(mask.texture)[::-1, :, 0] if p.cull else None
+        # the mask read back (bottom row first) lets the CPU skip tiles far from gray
+        # matter; only its region can hold any (from a block boundary, as if uncropped)
+        labels, origin = None, (0, 0)
+        if p.cull:
+            b = _BlockCover.BLOCK
+            region = mask.region
+            if region is not None:
+                region = (region[0] // b * b, region[1] // b * b, region[2], region[3])
+                origin = region[:2]
+            labels = ctx.gpu.read_texture(mask.texture, region)[::-1, :, 0]
         t1 = time.perf_counter()
-        points = stipple_points(cam, planes, p.tone, p.dot_size, p.seed, labels)
+        points = stipple_points(cam, planes, p.tone, p.dot_size, p.seed, labels, origin)
         n = sum(len(a) for a in points)
         #: what the last run did: for benchmarks and the editor's status line
         self.last_run = {"readback_s": t1 - t0, "generate_s": time.perf_counter() - t1, "dots": n}

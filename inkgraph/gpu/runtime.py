@@ -198,9 +198,24 @@ class GPURuntime:
             raise GPUError(f"{where}: OpenGL reported {err}")
 
     # -------------------------------------------------------------- readback
-    def read_texture(self, tex: moderngl.Texture) -> np.ndarray:
-        """A 2D texture as an ``(H, W, C)`` array, top row first (GL stores bottom-up)."""
+    def read_texture(self, tex: moderngl.Texture, region: tuple[int, int, int, int] | None = None) -> np.ndarray:
+        """A 2D texture as an ``(H, W, C)`` array, top row first (GL stores bottom-up).
+
+        ``region`` ``(x0, y0, x1, y1)`` (GL pixels, exclusive ends) reads that box alone.
+        """
         dtype = {"f1": np.uint8, "f2": np.float16, "f4": np.float32, "u1": np.uint8, "u4": np.uint32, "i4": np.int32}[tex.dtype]
+        if region is not None and not tex.depth:
+            x0, y0, x1, y1 = region
+            w, h = max(0, x1 - x0), max(0, y1 - y0)
+            if w == 0 or h == 0:
+                return np.zeros((h, w, tex.components), dtype)
+            fbo = self.ctx.framebuffer(color_attachments=[tex])
+            try:
+                raw = fbo.read(viewport=(x0, y0, w, h), components=tex.components, alignment=1, dtype=tex.dtype)
+            finally:
+                fbo.release()
+                self.bind_default()
+            return np.ascontiguousarray(np.frombuffer(raw, dtype).reshape(h, w, tex.components)[::-1])
         if tex.depth:
             data = np.frombuffer(tex.read(), dtype=np.float32).reshape(tex.height, tex.width, 1)
         else:
