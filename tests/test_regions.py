@@ -214,3 +214,13 @@ def test_the_whole_in_situ_chain_is_unchanged_by_regions(gl):
             x0, y0, x1, y1 = tex.region
             assert (x1 - x0) * (y1 - y0) < 0.9 * tex.size[0] * tex.size[1], name
     assert {n for n, (t, _) in with_regions.items() if t.region is None} == {"image"}
+
+
+def test_reading_back_a_region(gl):
+    a = (np.arange(40 * 30) % 251).astype(np.uint8).reshape(30, 40)   # top row first
+    tex = testing.texture(a).texture
+    whole = gl.read_texture(tex)[..., 0]
+    np.testing.assert_array_equal(whole, a)
+    part = gl.read_texture(tex, (5, 3, 17, 11))[..., 0]               # GL: x 5..16, rows 3..10 from the bottom
+    np.testing.assert_array_equal(part, a[30 - 11 : 30 - 3, 5:17])
+    assert gl.read_texture(tex, (5, 3, 5, 11)).shape == (8, 0, 1)
