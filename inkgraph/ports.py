@@ -220,6 +220,16 @@ class VolumeData:
             self._derived[key] = VolumeData(array, self.affine, self.source)
         return self._derived[key]
 
+    def cached(self, key, compute):
+        """``compute()``, computed once per ``key`` and kept with this volume.
+
+        For what a node derives from the voxels alone (not from the view), so that every
+        frame, and a node re-made by a parameter change, finds it again.
+        """
+        if key not in self._derived:
+            self._derived[key] = compute()
+        return self._derived[key]
+
     def index_box_above(self, threshold: float) -> tuple[np.ndarray, np.ndarray] | None:
         """Voxel-index box ``(lo, hi)`` holding every point where the trilinear
         interpolation of the volume exceeds ``threshold`` (the voxels above it, widened

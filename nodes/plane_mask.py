@@ -7,7 +7,7 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from inkgraph.node import Input, Node, NodeParams, Output
-from inkgraph.ports import PlanesData, TextureData, VolumeData, index_box_corners
+from inkgraph.ports import PlanesData, TextureData, VolumeData
 
 __all__ = ["PlaneMask"]
 
@@ -131,44 +131,24 @@ class PlaneMask(Node):
 def _polygons(planes: PlanesData, volume: VolumeData, threshold: float) -> tuple[np.ndarray, list[tuple[int, int]]]:
     """Each plane's cross-section of the part of the volume that can pass the test, as triangles.
 
-    That part is the voxel-index box around the values above ``threshold`` (within the
-    grid's box, voxel centres +- half a voxel, what the shader accepts).  Its section
-    with a plane is a convex polygon of 3 to 6 corners, fanned into triangles, so no
-    fragment is drawn where the volume test must fail (a quad over the whole grid
-    covered up to four times the brain's section on screen).
+    That part is a convex polygon around the plane's points whose value can exceed
+    ``threshold`` (`_section_outline`, computed once per plane and volume), clipped
+    by the other planes and fanned into triangles, so few fragments are drawn where the
+    volume test must fail (a quad over the whole grid covered up to four times the
+    brain's section on screen).
 
     Returns
     -------
     vertices : (V, 3) float32
     ranges : list of (first, count) per plane; count 0 where the plane misses the volume.
     """
-    box_ijk = volume.index_box_above(threshold)
-    if box_ijk is None:
-        return np.zeros((0, 3), "f4"), [(0, 0)] * len(planes)
-    lo, hi = box_ijk
-    box = index_box_corners(volume.affine, lo, hi)
-    # the 12 edges join corners that differ in one index bit
-    edges = [(a, a | bit) for a in range(8) for bit in (1, 2, 4) if not a & bit]
     vertices, ranges, first = [], [], 0
     for k_plane, (point, n) in enumerate(planes.planes):
-        n = np.asarray(n, float)
-        d = box @ n - float(np.dot(point, n))
-        hits = []
-        for a, b in edges:
-            if (d[a] < 0) != (d[b] < 0):
-                t = d[a] / (d[a] - d[b])
-                hits.append(box[a] + t * (box[b] - box[a]))
-            elif d[a] == 0:
-                hits.append(box[a])
-        if len(hits) < 3:
+        key = ("plane section", float(threshold), tuple(float(x) for x in point), tuple(float(x) for x in n))
+        ring = volume.cached(key, lambda: _section_outline(volume, threshold, np.asarray(point, float), np.asarray(n, float)))
+        if ring is None:
             ranges.append((first, 0))
             continue
-        hits = np.unique(np.round(np.asarray(hits), 9), axis=0)
-        centre = hits.mean(0)
-        u = np.cross(n, [0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.cross(n, [1.0, 0.0, 0.0])
-        u /= np.linalg.norm(u)
-        v = np.cross(n, u)
-        ring = hits[np.argsort(np.arctan2((hits - centre) @ v, (hits - centre) @ u))]
         # what the other planes cut away is never drawn (the shader discards it anyway)
         for j, (other, m) in enumerate(planes.planes):
             if j != k_plane:
@@ -181,6 +161,64 @@ def _polygons(planes: PlanesData, volume: VolumeData, threshold: float) -> tuple
         ranges.append((first, len(tris)))
         first += len(tris)
     return np.asarray(vertices, "f4").reshape(-1, 3), ranges
+
+
+def _plane_basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors spanning the plane of unit normal ``n``."""
+    u = np.cross(n, [0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.cross(n, [1.0, 0.0, 0.0])
+    u /= np.linalg.norm(u)
+    return u, np.cross(n, u)
+
+
+def _section_outline(volume: VolumeData, threshold: float, point: np.ndarray, n: np.ndarray) -> np.ndarray | None:
+    """A convex polygon ``(K, 3)`` (world, in order) on the plane ``(point, n)`` holding every
+    point of it where the trilinear interpolation of ``volume`` exceeds ``threshold``.
+
+    Such a point's value is a mean of its voxel cell's corners, so one corner exceeds the
+    threshold, within a cell of the plane (``|f| <= sum |grad f|`` in index space, f the
+    plane's signed distance function), and within one cell diagonal of the point.  The
+    polygon is the convex hull of those corners projected onto the plane, widened by the
+    diagonal.  None where no point of the plane can pass.
+    """
+    from scipy.spatial import ConvexHull, QhullError
+
+    box = volume.index_box_above(threshold)
+    if box is None:
+        return None
+    lo = np.maximum(np.floor(box[0]).astype(int), 0)
+    hi = np.minimum(np.ceil(box[1]).astype(int), np.array(volume.array.shape[:3]) - 1)
+    a = volume.affine[:3, :3]
+    g = a.T @ n                                   # the plane's function in index space
+    c = float(n @ volume.affine[:3, 3] - n @ point)
+    reach = float(np.abs(g).sum())
+    # the cells within reach form a slab at most 7 voxels thick along the axis where the
+    # plane's function changes fastest: look at that slab alone, line by line
+    m = int(np.argmax(np.abs(g)))
+    p_ax, q_ax = [x for x in range(3) if x != m]
+    P, Q = np.meshgrid(np.arange(lo[p_ax], hi[p_ax] + 1), np.arange(lo[q_ax], hi[q_ax] + 1), indexing="ij")
+    centre = -(g[p_ax] * P + g[q_ax] * Q + c) / g[m]
+    half = reach / abs(g[m])
+    K = np.floor(centre - half)[..., None].astype(np.int64) + np.arange(int(np.ceil(2 * half)) + 2)
+    ok = (K >= lo[m]) & (K <= hi[m]) & (np.abs(g[m] * (K - centre[..., None])) <= reach)
+    index = [None, None, None]
+    index[p_ax], index[q_ax], index[m] = np.broadcast_to(P[..., None], K.shape), np.broadcast_to(Q[..., None], K.shape), np.clip(K, 0, volume.array.shape[m] - 1)
+    ok &= volume.array[tuple(index)] > threshold
+    idx = np.column_stack([a[ok] for a in index])
+    if len(idx) == 0:
+        return None
+    u, v = _plane_basis(n)
+    rel = idx @ a.T + volume.affine[:3, 3] - point
+    uv = np.column_stack([rel @ u, rel @ v])
+    diagonal = float(np.linalg.norm(a, axis=0).sum()) * (1 + 1e-6)
+    # the Minkowski sum with a square of half-side `diagonal` holds the discs of that radius
+    corners = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]) * diagonal
+    try:
+        uv = uv[ConvexHull(uv).vertices] if len(uv) >= 3 else uv
+    except QhullError:   # collinear corners: their extremes along the line serve
+        pass
+    wide = (uv[:, None, :] + corners[None]).reshape(-1, 2)
+    ring2 = wide[ConvexHull(wide).vertices]       # counter-clockwise in (u, v)
+    return point + ring2[:, :1] * u + ring2[:, 1:] * v
 
 
 # The CPU clip of a section by the other planes stays this far outside them, so that the

@@ -248,3 +248,39 @@ def test_smoothing_tests_the_volume_as_iso_extract_sees_it(gl, volumes):
     assert (gpu != cpu_labels(camera, p, bumpy, seg)).mean() > 0.02      # it did smooth
     for v in (bumpy, smooth):
         v.release()
+
+
+
+@pytest.mark.parametrize("normal", [(1.0, 0.0, 0.0), (0.3, 0.8, 0.5), (0.0, -0.6, 0.8)])
+def test_the_drawn_section_holds_every_point_above_the_threshold(volumes, normal):
+    """PlaneMask rasterises one convex polygon per plane: no point of the plane whose
+    trilinear value exceeds the threshold may lie outside it (it would never be drawn),
+    and it hugs the ball's section rather than the grid's."""
+    from inkgraph.nodes.plane_mask import _plane_basis, _section_outline
+
+    t1, _ = volumes
+    n = np.asarray(normal) / np.linalg.norm(normal)
+    point = np.array([4.0, -3.0, 2.0])
+    ring = _section_outline(t1, 50.0, point, n)
+    u, v = _plane_basis(n)
+    ring2 = np.column_stack([(ring - point) @ u, (ring - point) @ v])
+    # dense samples of the plane over the grid, 0.25 mm apart
+    s = np.arange(-45.0, 45.0, 0.25)
+    U, V = np.meshgrid(s, s)
+    world = point + U[..., None] * u + V[..., None] * v
+    ijk = (world.reshape(-1, 3) - t1.affine[:3, 3]) @ np.linalg.inv(t1.affine[:3, :3]).T
+    shape = np.array(t1.array.shape)
+    in_grid = np.all((ijk >= -0.5) & (ijk <= shape - 0.5), 1)
+    value = map_coordinates(t1.array, np.clip(ijk, 0, shape - 1).T, order=1, mode="nearest")
+    above = in_grid & (value > 50.0)
+    assert above.sum() > 1000
+    pts = np.column_stack([U.ravel(), V.ravel()])
+    edge = np.roll(ring2, -1, axis=0) - ring2
+    cross = edge[None, :, 0] * (pts[:, None, 1] - ring2[None, :, 1]) - edge[None, :, 1] * (pts[:, None, 0] - ring2[None, :, 0])
+    inside = (cross >= -1e-9).all(1)
+    assert inside[above].all()
+    # the polygon's area: the section's (a disc) plus a margin of about two voxel diagonals
+    area = 0.5 * abs(np.sum(ring2[:, 0] * np.roll(ring2[:, 1], -1) - np.roll(ring2[:, 0], -1) * ring2[:, 1]))
+    section = above.sum() * 0.25**2
+    assert section < area < 2.0 * section
+    assert _section_outline(t1, 1000.0, point, n) is None       # nothing that high
