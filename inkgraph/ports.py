@@ -99,18 +99,22 @@ class Camera:
         region : (x0, y0, x1, y1) or None
             A `Region` of this framebuffer (one pixel of slack), empty when the hull
             projects off the frame; None when the hull reaches behind the eye, where a
-            projection is unbounded.  A projective map keeps the hull of points in
+            projection is unbounded, or a point is not finite.  A projective map keeps the hull of points in
             front of the eye convex, so whatever lies inside it, clipped or not, lands
             within the projected points' box.
         """
         p = np.asarray(points, float).reshape(-1, 3)
         if not len(p):
             return (0, 0, 0, 0)
+        if not np.isfinite(p).all():
+            return None
         clip = np.c_[p, np.ones(len(p))] @ self.view_proj.T
         w = clip[:, 3]
         if not np.all(w > 1e-6 * np.abs(w).max()):
             return None
         ndc = clip[:, :2] / w[:, None]
+        if not np.isfinite(ndc).all():
+            return None
         width, height = self.size
         x = (ndc[:, 0] * 0.5 + 0.5) * width
         y = (ndc[:, 1] * 0.5 + 0.5) * height

@@ -75,6 +75,8 @@ def test_points_behind_the_eye_give_the_whole_frame(gl):
     behind = cam.eye + 50.0 * (cam.eye - cam.center) / np.linalg.norm(cam.eye - cam.center)
     assert cam.screen_region(np.array([cam.center, behind])) is None
     assert cam.screen_region(np.array([cam.center])) is not None
+    assert cam.screen_region(np.array([cam.center, [np.inf, 0.0, 0.0]])) is None
+    assert cam.screen_region(np.array([cam.center, [np.nan, 0.0, 0.0]])) is None
 
 
 def test_hull_points_are_mesh_vertices_and_flat_meshes_fall_back_to_bounds(gl):
