@@ -99,9 +99,9 @@ class Camera:
         region : (x0, y0, x1, y1) or None
             A `Region` of this framebuffer (one pixel of slack), empty when the hull
             projects off the frame; None when the hull reaches behind the eye, where a
-            projection is unbounded, or a point is not finite.  A projective map keeps the hull of points in
-            front of the eye convex, so whatever lies inside it, clipped or not, lands
-            within the projected points' box.
+            projection is unbounded, or a point is not finite.  A projective map keeps
+            the hull of points in front of the eye convex, so whatever lies inside it,
+            clipped or not, lands within the projected points' box.
         """
         p = np.asarray(points, float).reshape(-1, 3)
         if not len(p):
