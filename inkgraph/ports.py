@@ -446,6 +446,8 @@ class GBufferData:
     camera : Camera
     region : Region or None
         The pixels the surfaces may cover; outside it every target holds background.
+    object_regions : dict of int to Region or None
+        The same for each object id drawn (empty: unknown, ``region`` stands for all).
     """
 
     position: Any
@@ -453,6 +455,13 @@ class GBufferData:
     depth: Any
     camera: Camera
     region: Optional[Region] = None
+    object_regions: dict = field(default_factory=dict)
+
+    def region_of(self, objects) -> Optional[Region]:
+        """The pixels that objects ``objects`` (ids) may cover; all objects when empty."""
+        if not objects or self.region is None or not self.object_regions:
+            return self.region
+        return union_regions((self.object_regions.get(i, (0, 0, 0, 0)) for i in objects), self.size)
 
     @property
     def size(self) -> tuple[int, int]:

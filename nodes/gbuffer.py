@@ -64,11 +64,11 @@ class GBuffer(Node):
             )
             for i in range(n_clip):
                 ctx.ctx.enable_direct(_GL_CLIP_DISTANCE0 + i)
-            regions = []
+            regions: dict[int, list] = {}
             for mesh in (m.for_frame(ctx.preview) for m in meshes):
                 if mesh.empty:
                     continue
-                regions.append(cam.screen_region(mesh.outline_points()))
+                regions.setdefault(mesh.object_id, []).append(cam.screen_region(mesh.outline_points()))
                 clipped = not self.params.clip_objects or mesh.object_id in self.params.clip_objects
                 ctx.gpu.set_uniforms(prog, u_object_id=float(mesh.object_id), u_clip_count=n_clip if clipped else 0)
                 vao = mesh.vertex_array(ctx.ctx, prog, "a_position", "a_normal")
@@ -77,5 +77,6 @@ class GBuffer(Node):
             for i in range(n_clip):
                 ctx.ctx.disable_direct(_GL_CLIP_DISTANCE0 + i)
             ctx.ctx.disable(moderngl.DEPTH_TEST)
-        # the pixels the surfaces can reach: later screen passes shade only those
-        return {"gbuffer": GBufferData(pos, nrm, depth, cam, union_regions(regions, size))}
+        # the pixels the surfaces (each object's) can reach: later screen passes shade only those
+        per_object = {oid: union_regions(r, size) for oid, r in regions.items()}
+        return {"gbuffer": GBufferData(pos, nrm, depth, cam, union_regions(per_object.values(), size), per_object)}

@@ -124,10 +124,11 @@ class HatchLayer(Node):
                 u_dark_gain=p.dark_gain,
                 u_objects=mask.tobytes(),
             )
-            # background pixels get no ink: only the surfaces' region is shaded
-            ctx.gpu.draw_fullscreen(prog, gbuffer.region)
+            # background and unselected objects get no ink: only the selected objects' region is shaded
+            region = gbuffer.region_of(p.objects)
+            ctx.gpu.draw_fullscreen(prog, region)
             gbuffer.position.filter = (ctx.ctx.NEAREST, ctx.ctx.NEAREST)
-        return {"ink": TextureData(ink, cam, display="ink", region=gbuffer.region)}
+        return {"ink": TextureData(ink, cam, display="ink", region=region)}
 
     def screen_margin(self, camera) -> float:
         p = self.params

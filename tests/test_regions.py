@@ -226,3 +226,23 @@ def test_reading_back_a_region(gl):
     part = gl.read_texture(tex, (5, 3, 17, 11))[..., 0]               # GL: x 5..16, rows 3..10 from the bottom
     np.testing.assert_array_equal(part, a[30 - 11 : 30 - 3, 5:17])
     assert gl.read_texture(tex, (5, 3, 5, 11)).shape == (8, 0, 1)
+
+
+def test_a_layer_for_some_objects_shades_their_region_alone(gl):
+    big = testing.uv_sphere(30.0, center=(25.0, -20.0, 10.0), rings=24, segments=48)
+    small = testing.uv_sphere(10.0, center=(-40.0, 30.0, 0.0), rings=12, segments=24, object_id=2)
+    cam = make_camera(View(azimuth=30.0, elevation=10.0), SCENE, SIZE)
+    gb = testing.run_node(GBuffer(), camera=cam, meshes=[big, small])["gbuffer"]
+    assert set(gb.object_regions) == {1, 2}
+    assert gb.region_of([2]) == gb.object_regions[2] and gb.region_of([]) == gb.region
+    assert gb.region_of([7]) == (0, 0, 0, 0)          # an object not drawn covers nothing
+    r1, r2 = gb.object_regions[1], gb.object_regions[2]
+    assert (r2[2] - r2[0]) * (r2[3] - r2[1]) < 0.3 * (r1[2] - r1[0]) * (r1[3] - r1[1])
+    node = HatchLayer({"spacing": 4.0, "width": 1.5, "ao_guided": False, "objects": [2]})
+    ink = testing.run_node(node, camera=cam, gbuffer=gb)["ink"]
+    full = testing.run_node(node, camera=cam, gbuffer=dataclasses.replace(gb, region=None))["ink"]
+    assert ink.region == r2
+    a = testing.read(ink)
+    np.testing.assert_array_equal(a, testing.read(full))
+    ids = testing.read(gb.position)[..., 3]
+    assert (a[..., 0] > 127).sum() > 20 and not ((a[..., 0] > 0) & (ids != 2)).any()
