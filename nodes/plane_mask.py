@@ -15,7 +15,8 @@ __all__ = ["PlaneMask"]
 class PlaneMask(Node):
     """Label the cut faces: white matter, a gray id per plane for gray matter, 0 elsewhere.
 
-    Each plane is drawn as its cross-section of the volume's grid.  A fragment is kept only where the volume
+    Each plane is drawn over the part of it where the volume can exceed ``threshold``,
+    less what the other planes cut away.  A fragment is kept only where the volume
     exceeds ``threshold`` (inside the iso-surface, paper §3.3), where no other plane
     has cut it away and where no surface of the G-buffer lies in front of it; it is
     gray matter where the segmentation says so (a probability map at or above
