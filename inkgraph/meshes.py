@@ -5,7 +5,7 @@ import numpy as np
 
 from .ports import MeshData, StreamlinesData
 
-__all__ = ["marching_cubes_world", "vertex_normals", "mesh_to_gpu", "hull_points", "streamlines_to_gpu", "add_preview_lod"]
+__all__ = ["marching_cubes_world", "vertex_normals", "mesh_to_gpu", "hull_points", "winding", "streamlines_to_gpu", "add_preview_lod"]
 
 
 def marching_cubes_world(array: np.ndarray, affine: np.ndarray, level: float, step: int = 1):
@@ -55,7 +55,21 @@ def mesh_to_gpu(ctx, verts: np.ndarray, faces: np.ndarray, normals: np.ndarray |
     index = np.ascontiguousarray(faces, np.uint32)
     bounds = np.stack([verts.min(0), verts.max(0)])
     return MeshData(ctx.buffer(data.tobytes()), len(data), bounds, object_id, name,
-                    index=ctx.buffer(index.tobytes()), n_indices=index.size, hull=hull_points(verts))
+                    index=ctx.buffer(index.tobytes()), n_indices=index.size, hull=hull_points(verts),
+                    winding=winding(verts, faces))
+
+
+def winding(verts: np.ndarray, faces: np.ndarray) -> int:
+    """+1 when the triangles turn counter-clockwise seen from outside (positive signed
+    volume), -1 when clockwise, 0 when the mesh encloses no volume (flat or open)."""
+    tri = np.asarray(verts, float)[np.asarray(faces, np.int64)]
+    if not len(tri):
+        return 0
+    volume = float(np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum()) / 6.0
+    extent = float(np.prod(np.ptp(tri.reshape(-1, 3), axis=0)))
+    if extent <= 0 or abs(volume) < 1e-3 * extent:
+        return 0
+    return 1 if volume > 0 else -1
 
 
 def hull_points(verts: np.ndarray) -> np.ndarray | None:

@@ -307,6 +307,9 @@ class MeshData:
         Points whose convex hull holds the mesh (the vertices of its convex hull), from
         which `Camera.screen_region` finds the pixels it can cover; None: the corners
         of ``bounds`` serve.
+    winding : int
+        +1 when its triangles turn counter-clockwise seen from outside, -1 clockwise,
+        0 unknown (a soup from the GPU) or enclosing no volume; for back-face culling.
     """
 
     buffer: Any
@@ -318,6 +321,7 @@ class MeshData:
     n_indices: int = 0
     lod: Optional["MeshData"] = None
     hull: Any = None
+    winding: int = 0
 
     def for_frame(self, preview: bool) -> "MeshData":
         """The mesh a frame draws: the level of detail in a preview, when there is one."""

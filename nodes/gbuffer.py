@@ -33,6 +33,12 @@ class GBuffer(Node):
 
     class Params(NodeParams):
         clip_objects: list[int] = Field(default_factory=list, description="Object ids the cutting planes clip; empty = all (a tumour can stay whole inside a cut brain).")
+        cull_back_faces: bool = Field(
+            False,
+            description="Skip the faces turned away from the viewer, about a third faster on a software "
+            "rasteriser. Only for closed surfaces: a hole would show as a pinhole. Never applied to a clipped "
+            "surface or one the near plane cuts.",
+        )
 
     def preview_differs(self, meshes, clip=None) -> bool:
         return any(m.lod is not None for m in meshes)
@@ -69,14 +75,42 @@ class GBuffer(Node):
                 if mesh.empty:
                     continue
                 regions.setdefault(mesh.object_id, []).append(cam.screen_region(mesh.outline_points()))
-                clipped = not self.params.clip_objects or mesh.object_id in self.params.clip_objects
+                clipped = n_clip > 0 and (not self.params.clip_objects or mesh.object_id in self.params.clip_objects)
                 ctx.gpu.set_uniforms(prog, u_object_id=float(mesh.object_id), u_clip_count=n_clip if clipped else 0)
+                front = self._front_face(cam, mesh) if self.params.cull_back_faces and not clipped else None
+                if front is not None:
+                    ctx.ctx.front_face = front
+                    ctx.ctx.enable(moderngl.CULL_FACE)
                 vao = mesh.vertex_array(ctx.ctx, prog, "a_position", "a_normal")
-                vao.render(moderngl.TRIANGLES, vertices=mesh.draw_count)
-                vao.release()
+                try:
+                    vao.render(moderngl.TRIANGLES, vertices=mesh.draw_count)
+                finally:
+                    vao.release()
+                    if front is not None:
+                        ctx.ctx.disable(moderngl.CULL_FACE)
+                        ctx.ctx.front_face = "ccw"
             for i in range(n_clip):
                 ctx.ctx.disable_direct(_GL_CLIP_DISTANCE0 + i)
             ctx.ctx.disable(moderngl.DEPTH_TEST)
         # the pixels the surfaces (each object's) can reach: later screen passes shade only those
         per_object = {oid: union_regions(r, size) for oid, r in regions.items()}
         return {"gbuffer": GBufferData(pos, nrm, depth, cam, union_regions(per_object.values(), size), per_object)}
+
+    @staticmethod
+    def _front_face(cam, mesh) -> str | None:
+        """The winding GL must keep for ``mesh`` in this view, or None to draw both sides.
+
+        Culling shows the same image only for a closed surface seen from outside: none
+        of its points may lie behind the near plane (or the eye), where its inside
+        would show.
+        """
+        if mesh.winding == 0:
+            return None
+        points = mesh.outline_points()
+        eye_depth = -(points @ cam.view[:3, :3].T + cam.view[:3, 3])[:, 2]
+        if not len(points) or eye_depth.min() <= cam.near * (1 + 1e-6):
+            return None
+        # the view is a rotation (det +1); a mirrored one would swap the windings
+        ccw = mesh.winding * np.sign(np.linalg.det(cam.view[:3, :3])) > 0
+        return "ccw" if ccw else "cw"
+
