@@ -204,7 +204,7 @@ def _section_outline(volume: VolumeData, threshold: float, point: np.ndarray, n:
     index = [None, None, None]
     index[p_ax], index[q_ax], index[m] = np.broadcast_to(P[..., None], K.shape), np.broadcast_to(Q[..., None], K.shape), np.clip(K, 0, volume.array.shape[m] - 1)
     ok &= volume.array[tuple(index)] > threshold
-    idx = np.column_stack([a[ok] for a in index])
+    idx = np.column_stack([along[ok] for along in index])
     if len(idx) == 0:
         return None
     u, v = _plane_basis(n)
