@@ -101,7 +101,7 @@ def streamlines_to_gpu(ctx, lines: StreamlinesData) -> StreamlinesData:
     """
     order = lines.preview_order()
     lengths = lines.lengths[order].astype(np.int64)
-    offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64) if len(lengths) else np.zeros(0, np.int64)
+    offsets = StreamlinesData.offsets_of(lengths)
     total = int(lengths.sum())
     if total:
         src = np.repeat(lines.offsets[order].astype(np.int64) - offsets, lengths) + np.arange(total, dtype=np.int64)

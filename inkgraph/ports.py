@@ -216,13 +216,14 @@ class VolumeData:
         """
         if sigma <= 0:
             return self
-        key = ("smoothed", float(sigma))
-        if key not in self._derived:
+
+        def smooth():
             from scipy.ndimage import gaussian_filter
 
             array = gaussian_filter(self.array, float(sigma), mode="nearest").astype(np.float32)
-            self._derived[key] = VolumeData(array, self.affine, self.source)
-        return self._derived[key]
+            return VolumeData(array, self.affine, self.source)
+
+        return self.cached(("smoothed", float(sigma)), smooth)
 
     def cached(self, key, compute):
         """``compute()``, computed once per ``key`` and kept with this volume.
@@ -239,17 +240,15 @@ class VolumeData:
         interpolation of the volume exceeds ``threshold`` (the voxels above it, widened
         by one voxel), clipped to the grid; None when no voxel exceeds it.  Computed
         once per threshold."""
-        key = ("above", float(threshold))
-        if key not in self._derived:
+
+        def box():
             idx = np.argwhere(self.array > threshold)
             if len(idx) == 0:
-                self._derived[key] = None
-            else:
-                shape = np.array(self.array.shape[:3], float)
-                lo = np.maximum(idx.min(0) - 1.0, -0.5)
-                hi = np.minimum(idx.max(0) + 1.0, shape - 0.5)
-                self._derived[key] = (lo, hi)
-        return self._derived[key]
+                return None
+            shape = np.array(self.array.shape[:3], float)
+            return np.maximum(idx.min(0) - 1.0, -0.5), np.minimum(idx.max(0) + 1.0, shape - 0.5)
+
+        return self.cached(("above", float(threshold)), box)
 
     @property
     def bounds(self) -> np.ndarray:
@@ -396,6 +395,12 @@ class StreamlinesData:
     segments: Any = None
     n_segments: int = 0
     segment_cuts: Any = None
+
+    @staticmethod
+    def offsets_of(lengths: np.ndarray) -> np.ndarray:
+        """``(S,)`` int64 start of each streamline in ``points`` when they lie one after the other."""
+        lengths = np.asarray(lengths, np.int64)
+        return np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64) if len(lengths) else np.zeros(0, np.int64)
 
     def preview_order(self) -> np.ndarray:
         """A fixed shuffle of the streamline indices (the same for every file of that count).

@@ -155,7 +155,7 @@ def _read_streamlines(path: Path) -> StreamlinesData:
             seq = tract.streamlines
             points = np.asarray(seq.get_data(), dtype=np.float32)
             lengths = np.asarray(seq._lengths, dtype=np.int64)
-            offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64) if len(lengths) else np.zeros(0, np.int64)
+            offsets = StreamlinesData.offsets_of(lengths)
     except DataError:
         raise
     except Exception as e:
@@ -169,7 +169,7 @@ def _read_streamlines(path: Path) -> StreamlinesData:
         parts = [points[o : o + n] for o, n, k in zip(offsets, lengths, keep) if k]
         lengths = lengths[keep]
         points = np.concatenate(parts) if parts else np.zeros((0, 3), np.float32)
-        offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64) if len(lengths) else np.zeros(0, np.int64)
+        offsets = StreamlinesData.offsets_of(lengths)
     if len(lengths) == 0:
         warnings.warn(f"{path}: holds no streamlines", DataWarning, stacklevel=3)
     return StreamlinesData(np.ascontiguousarray(points), offsets, lengths, None, str(path))

@@ -48,7 +48,7 @@ def make_streamlines(lines: list) -> StreamlinesData:
     """Upload polylines (each an ``(n, 3)`` array, world mm) for FiberRender (kept until `release_all`)."""
     pts = np.concatenate([np.asarray(l, np.float32).reshape(-1, 3) for l in lines]) if lines else np.zeros((0, 3), np.float32)
     lengths = np.array([len(l) for l in lines], np.int64)
-    offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64) if len(lines) else np.zeros(0, np.int64)
+    offsets = StreamlinesData.offsets_of(lengths)
     ctx = _Ctx(None)
     out = streamlines_to_gpu(ctx, StreamlinesData(pts, offsets, lengths))
     _OWNED.extend(ctx._owned)

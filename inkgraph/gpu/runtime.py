@@ -209,12 +209,8 @@ class GPURuntime:
             w, h = max(0, x1 - x0), max(0, y1 - y0)
             if w == 0 or h == 0:
                 return np.zeros((h, w, tex.components), dtype)
-            fbo = self.ctx.framebuffer(color_attachments=[tex])
-            try:
+            with self.target([tex]) as fbo:
                 raw = fbo.read(viewport=(x0, y0, w, h), components=tex.components, alignment=1, dtype=tex.dtype)
-            finally:
-                fbo.release()
-                self.bind_default()
             return np.ascontiguousarray(np.frombuffer(raw, dtype).reshape(h, w, tex.components)[::-1])
         if tex.depth:
             data = np.frombuffer(tex.read(), dtype=np.float32).reshape(tex.height, tex.width, 1)
