@@ -62,11 +62,18 @@ def mesh_to_gpu(ctx, verts: np.ndarray, faces: np.ndarray, normals: np.ndarray |
 def winding(verts: np.ndarray, faces: np.ndarray) -> int:
     """+1 when the triangles turn counter-clockwise seen from outside (positive signed
     volume), -1 when clockwise, 0 when the mesh encloses no volume (flat or open)."""
-    tri = np.asarray(verts, float)[np.asarray(faces, np.int64)]
-    if not len(tri):
+    v, f = np.asarray(verts, float), np.asarray(faces, np.int64)
+    if not len(f):
         return 0
-    volume = float(np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum()) / 6.0
-    extent = float(np.prod(np.ptp(tri.reshape(-1, 3), axis=0)))
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    # the sum of det[a, b, c] written out: np.cross on 260 000 rows costs three times as much
+    det = (a[:, 0] * (b[:, 1] * c[:, 2] - b[:, 2] * c[:, 1])
+           - a[:, 1] * (b[:, 0] * c[:, 2] - b[:, 2] * c[:, 0])
+           + a[:, 2] * (b[:, 0] * c[:, 1] - b[:, 1] * c[:, 0]))
+    volume = float(det.sum()) / 6.0
+    used = np.zeros(len(v), bool)
+    used[f.ravel()] = True
+    extent = float(np.prod(np.ptp(v[used], axis=0)))
     if extent <= 0 or abs(volume) < 1e-3 * extent:
         return 0
     return 1 if volume > 0 else -1
