@@ -23,8 +23,9 @@ import inspect
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, ValidationError
 
+from .errors import ParamError
 from .ports import PORT_TYPES, PortType
 
 __all__ = ["Node", "NodeParams", "Input", "Output"]
@@ -109,10 +110,32 @@ class Node:
     def __init__(self, params: NodeParams | dict | None = None, node_id: str = ""):
         if params is None:
             params = {}
-        if isinstance(params, dict):
-            params = self.Params.model_validate(params)
-        self.params = params
         self.id = node_id or self.type_name
+        if isinstance(params, dict):
+            params = self.validate_params(params, self.id)
+        self.params = params
+
+    @classmethod
+    def validate_params(cls, params: dict, node_id: str = "") -> NodeParams:
+        """``params`` checked against the ``Params`` model.
+
+        Raises
+        ------
+        ParamError
+            Naming the node, each bad parameter and its value (never pydantic's own
+            ``ValidationError``).
+        """
+        try:
+            return cls.Params.model_validate(params)
+        except ValidationError as e:
+            bad = []
+            for err in e.errors():
+                name = ".".join(str(x) for x in err["loc"])
+                if err["loc"] and err["loc"][0] in params:
+                    bad.append(f"parameter {name!r} = {params[err['loc'][0]]!r}: {err['msg']}")
+                else:
+                    bad.append(f"parameter {name!r}: {err['msg']}")
+            raise ParamError(f"node {node_id or cls.type_name!r} ({cls.type_name}): " + "; ".join(bad)) from None
 
     @classmethod
     def path_params(cls) -> tuple[str, ...]:

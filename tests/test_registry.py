@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from inkgraph import GraphError, Input, Node, NodeParams, NodeRegistry, Output, default_registry
+from inkgraph import GraphError, Input, Node, NodeParams, NodeRegistry, Output, ParamError, default_registry
 from inkgraph.nodes import HatchLayer
 
 
@@ -36,8 +36,12 @@ def test_unknown_port_types_are_refused():
 def test_a_node_runs_alone_with_validated_params():
     n = HatchLayer({"spacing": 9})
     assert n.params.spacing == 9 and n.params.width == 1.25
-    with pytest.raises(Exception):
-        HatchLayer({"spacing": -1})
+    # a ParamError naming the node, the parameter and the value, not pydantic's ValidationError
+    with pytest.raises(ParamError) as e:
+        HatchLayer({"spacing": -1}, "hatch")
+    assert str(e.value) == "node 'hatch' (HatchLayer): parameter 'spacing' = -1: Input should be greater than or equal to 1.5"
+    with pytest.raises(ParamError, match=r"^node 'HatchLayer' \(HatchLayer\): parameter 'spacng' = 9: Extra inputs are not permitted$"):
+        HatchLayer({"spacng": 9})
 
 
 def test_entry_point_plugins_register_and_broken_ones_warn(monkeypatch):
