@@ -15,6 +15,7 @@ keep that: GIFs use one palette for all frames, without dithering.
 """
 from __future__ import annotations
 
+import json
 import os
 import shutil
 from dataclasses import dataclass
@@ -219,11 +220,17 @@ def animate(
     quiet: bool = False,
     stdout=None,
     stderr=None,
+    stereo: str | None = None,
+    eye_separation: float | None = None,
+    max_tile: int | None = None,
 ) -> BatchReport:
     """Render an animation of ``graph`` to ``output`` (``.gif``, ``.mp4`` or ``DIR/``).
 
     With no motion given, a 360 degree turntable.  Every frame is checked before
     any renders (as a batch manifest's rows are).
+
+    ``stereo``, ``eye_separation`` (mm) and ``max_tile`` override the graph's settings
+    of the same names for every frame.
 
     Returns
     -------
@@ -247,6 +254,9 @@ def animate(
     if turntable is None and zoom_range is None and not sweep_ranges:
         turntable = 360.0
     problems: list = []
+    # the frame options that are graph settings travel to the workers as settings.KEY overrides
+    sets = [*(f"settings.{k}={json.dumps(v)}" for k, v in (("stereo", stereo), ("eye_separation", eye_separation), ("max_tile", max_tile))
+             if v is not None), *sets]
     set_pairs = _overrides(list(sets), "--set", problems)
     if problems:
         from .errors import GraphError

@@ -3,6 +3,8 @@
 Zoom narrows the field of view (a magnification about the image centre, which is
 the scene's centre), so the camera never enters the scene however far one zooms.
 A tile is a sub-rectangle of the full frame rendered with an off-centre frustum.
+A stereo eye is resolved here too, once the scene's bounds give the viewing
+distance, so an automatic eye separation never comes from a scene not yet known.
 """
 from __future__ import annotations
 
@@ -13,7 +15,11 @@ import numpy as np
 from .ports import Camera
 from .view import View
 
-__all__ = ["make_camera", "scene_sphere"]
+__all__ = ["make_camera", "scene_sphere", "AUTO_EYE_SEPARATION"]
+
+# eye separation when none is given: a fraction of the viewing distance (the usual
+# stereographer's rule of thumb, 1/30), so the parallax is the same at every zoom
+AUTO_EYE_SEPARATION = 1.0 / 30.0
 
 
 def scene_sphere(bounds: list[np.ndarray]) -> tuple[np.ndarray, float]:
@@ -46,6 +52,9 @@ def make_camera(
     size: tuple[int, int],
     pixel_scale: float = 1.0,
     tile: tuple[int, int, int, int] | None = None,
+    *,
+    eye: int = 0,
+    eye_separation: float = 0.0,
 ) -> Camera:
     """Build the camera for a frame.
 
@@ -60,6 +69,12 @@ def make_camera(
         Framebuffer pixels per output pixel (supersampling times DPI scale).
     tile : (x, y, w, h), optional
         Sub-rectangle (pixels, origin top-left) to render instead of the full frame.
+    eye : {-1, 0, 1}
+        Stereo: the left eye (-1) moves ``eye_separation / 2`` to the left of the
+        view's own ``eye_offset``, the right eye (1) as far to the right; 0 is mono.
+    eye_separation : float
+        Distance between the eyes, mm; 0 = `AUTO_EYE_SEPARATION` of the viewing
+        distance (from the eye to the scene's centre, known only here).
     """
     w, h = size
     center, radius = scene_sphere(bounds)
@@ -68,15 +83,19 @@ def make_camera(
     d, right, up = _basis(view)
     half = math.radians(view.fov) / 2
     dist = radius / math.sin(half)
+    offset = view.eye_offset
+    if eye:
+        sep = eye_separation if eye_separation > 0 else dist * AUTO_EYE_SEPARATION
+        offset += eye * sep / 2
     # stereo: parallel eyes shifted sideways, frusta sheared so that the plane at the
     # convergence distance has zero parallax (off-axis stereo, no keystone)
-    eye = center + d * dist + right * view.eye_offset
-    look = center + right * view.eye_offset
-    f = look - eye
+    eye_pos = center + d * dist + right * offset
+    look = center + right * offset
+    f = look - eye_pos
     f /= np.linalg.norm(f)
     vm = np.eye(4)
     vm[0, :3], vm[1, :3], vm[2, :3] = right, up, -f
-    vm[:3, 3] = -vm[:3, :3] @ eye
+    vm[:3, 3] = -vm[:3, :3] @ eye_pos
     near = max(dist - radius * 1.05, dist * 0.02)
     far = dist + radius * 1.05
     short = min(w, h)
@@ -91,9 +110,9 @@ def make_camera(
         px_per_mm = (short / 2) / (tan_h * dist)
         sx, sy = tan_h * w / short * near, tan_h * h / short * near
         l, r, b, t = -sx, sx, -sy, sy
-    if view.eye_offset and view.projection == "perspective":
+    if offset and view.projection == "perspective":
         conv = view.convergence or dist
-        shift = view.eye_offset * near / conv
+        shift = offset * near / conv
         l, r = l - shift, r - shift
     origin = (0, 0)
     if tile is not None:
@@ -121,7 +140,7 @@ def make_camera(
         size=out_size,
         px_per_mm=float(px_per_mm),
         pixel_scale=float(pixel_scale),
-        eye=eye,
+        eye=eye_pos,
         center=center,
         near=float(near),
         far=float(far),

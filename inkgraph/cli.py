@@ -81,7 +81,14 @@ def _request(graph, args):
     size = parse_size(args.size) if args.size else None
     if args.max_tile is not None and args.max_tile < 64:
         raise ParamError(f"--max-tile {args.max_tile}: must be at least 64")
-    return FrameRequest.make(graph, size=size, ssaa=args.ssaa, dpi=args.dpi, stereo=args.stereo, max_tile=args.max_tile)
+    _check_eye_separation(args)
+    return FrameRequest.make(graph, size=size, ssaa=args.ssaa, dpi=args.dpi, stereo=args.stereo, max_tile=args.max_tile,
+                             eye_separation=args.eye_separation)
+
+
+def _check_eye_separation(args) -> None:
+    if args.eye_separation is not None and not 0 <= args.eye_separation <= 1000:
+        raise ParamError(f"--eye-separation {args.eye_separation:g}: must be between 0 (automatic) and 1000 mm")
 
 
 def _cmd_render(args) -> int:
@@ -183,10 +190,12 @@ def _cmd_batch(args) -> int:
 def _cmd_animate(args) -> int:
     from .animate import animate
 
+    _check_eye_separation(args)
     report = animate(
         args.graph, args.output_file, frames=args.frames, fps=args.fps, turntable=args.turntable, zoom=args.zoom,
         sweeps=args.sweep, sets=args.set, size=args.size, ssaa=args.ssaa, dpi=args.dpi, output_port=args.output_port,
         workers=args.workers, scheduler=args.scheduler, force=args.force, quiet=args.quiet,
+        stereo=args.stereo, eye_separation=args.eye_separation, max_tile=args.max_tile,
     )
     return report.exit_status
 
@@ -226,6 +235,8 @@ def _parser() -> argparse.ArgumentParser:
         sp.add_argument("--ssaa", type=int, metavar="N", help="supersampling factor per axis (1-8)")
         sp.add_argument("--dpi", type=float, help="output resolution; mark sizes are given at 96 dpi")
         sp.add_argument("--stereo", choices=["none", "anaglyph"], help="red-cyan anaglyph (left eye red, right eye cyan)")
+        sp.add_argument("--eye-separation", type=float, metavar="MM",
+                        help="stereo: distance between the eyes in mm (default: the graph's settings; 0 = 1/30 of the viewing distance)")
         sp.add_argument("--max-tile", type=int, metavar="N", help="render in tiles of at most N framebuffer pixels a side")
         sp.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE", help="override a parameter or view.KEY (repeatable; JSON values)")
 

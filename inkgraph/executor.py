@@ -74,6 +74,7 @@ class FrameRequest:
     max_tile: int | None = None
     threshold: float | None = None
     preview: bool = False   # an interactive frame: nodes may draw a level of detail
+    eye: int = 0            # stereo: -1 the left eye, 1 the right, 0 mono (see make_camera)
 
     def __post_init__(self):
         w, h = self.size
@@ -87,9 +88,14 @@ class FrameRequest:
             raise ParamError(f"size {w}x{h} is {w * h} pixels; the limit is {MAX_PIXELS} pixels")
         if self.stereo not in ("none", "anaglyph"):
             raise ParamError(f"stereo {self.stereo!r}: must be 'none' or 'anaglyph'")
+        if not (0 <= self.eye_separation <= 1000):
+            raise ParamError(f"eye separation {self.eye_separation!r}: must be between 0 (automatic) and 1000 mm")
+        if self.eye not in (-1, 0, 1):
+            raise ParamError(f"eye {self.eye!r}: must be -1 (left), 0 (mono) or 1 (right)")
 
     @classmethod
-    def make(cls, graph: Graph, size=None, view=None, ssaa=None, dpi=None, tile=None, stereo=None, max_tile=None, preview: bool = False) -> "FrameRequest":
+    def make(cls, graph: Graph, size=None, view=None, ssaa=None, dpi=None, tile=None, stereo=None, max_tile=None, preview: bool = False,
+             eye_separation=None) -> "FrameRequest":
         s = graph.settings
         return cls(
             tuple(size if size is not None else s.size),
@@ -98,7 +104,7 @@ class FrameRequest:
             float(dpi if dpi is not None else s.dpi),
             tile,
             stereo if stereo is not None else s.stereo,
-            s.eye_separation,
+            float(eye_separation if eye_separation is not None else s.eye_separation),
             max_tile if max_tile is not None else s.max_tile,
             s.threshold,
             preview,
@@ -334,7 +340,8 @@ class Executor:
                         geom.append(it.bounds)
                     elif isinstance(it, VolumeData):
                         vols.append(it.bounds)
-        return make_camera(request.view, geom or vols, request.framebuffer_size, request.pixel_scale, request.tile)
+        return make_camera(request.view, geom or vols, request.framebuffer_size, request.pixel_scale, request.tile,
+                           eye=request.eye, eye_separation=request.eye_separation)
 
     def _check_size(self, request: FrameRequest) -> None:
         w, h = request.framebuffer_size
@@ -525,15 +532,9 @@ class Executor:
         """Red-cyan anaglyph: the left eye's gray levels in red, the right eye's in green and blue."""
         import dataclasses
 
-        view = request.view
-        sep = request.eye_separation
-        if sep <= 0:
-            cam = self.camera_for(dataclasses.replace(request, stereo="none"))
-            sep = float(np.linalg.norm(cam.center - cam.eye)) / 30.0
-        eyes = []
-        for sign in (-1.0, 1.0):
-            v = view.model_copy(update={"eye_offset": view.eye_offset + sign * sep / 2})
-            eyes.append(self.render_array(dataclasses.replace(request, view=v, stereo="none"), output))
+        # each eye's camera resolves the separation (an automatic one from the viewing
+        # distance) inside its frame, once the scene's bounds are known
+        eyes = [self.render_array(dataclasses.replace(request, stereo="none", eye=eye), output) for eye in (-1, 1)]
         gray = [e[..., :3].astype(np.float32) @ np.array([0.299, 0.587, 0.114], np.float32) for e in eyes]
         out = np.empty_like(eyes[0])
         out[..., 0] = np.clip(gray[0] + 0.5, 0, 255).astype(np.uint8)

@@ -177,6 +177,15 @@ class Graph:
             except (AttributeError, ValueError):
                 raise GraphError(Problem("view", f"no view setting {key!r}{_suggest(key, View.model_fields)}"))
             return
+        if node_id == "settings" and node_id not in self.nodes:
+            # settings.KEY: a rendering default (stereo, eye_separation...), validated as the file's are
+            if key not in RenderSettings.model_fields:
+                raise GraphError(Problem("settings", f"no setting {key!r}{_suggest(key, RenderSettings.model_fields)}"))
+            try:
+                self.settings = RenderSettings.model_validate({**self.settings.model_dump(exclude_unset=True), key: value})
+            except ValidationError as e:
+                raise GraphError([Problem(f"settings.{key}", _describe_pydantic(x)[1]) for x in e.errors()])
+            return
         if node_id not in self.nodes:
             raise GraphError(Problem(f"--set {target!r}", f"no node {node_id!r}{_suggest(node_id, self.nodes)}"))
         self.nodes[node_id].params[key] = value

@@ -70,3 +70,121 @@ def test_anaglyph_channels(ball):
     assert not np.array_equal(left, right)
     # view-independent results are reused between the eyes
     assert ex.run_counts()["iso"] == 1
+
+
+# ------------------------------------------------ the first frame of an anaglyph
+# The automatic eye separation (1/30 of the viewing distance) used to be taken from a
+# camera framing whatever was cached: nothing on a first frame, so the CLI, a batch
+# job or an animation's first frame came out flat (red = cyan).  It is resolved in
+# each eye's camera now, once the scene's bounds are known.
+def _parallax(img: np.ndarray) -> float:
+    """Mean |red - cyan| in gray levels: 0 for a flat image."""
+    return float(np.abs(img[..., 0].astype(int) - img[..., 1].astype(int)).mean())
+
+
+def _stereo_ball(write_graph, name="stereo.json", **settings) -> "Path":
+    doc = ball_graph()
+    doc["settings"].update(stereo="anaglyph", size=[96, 80], **settings)
+    return write_graph(doc, name)
+
+
+def _cli_render(path, out, *args) -> np.ndarray:
+    from PIL import Image
+
+    from inkgraph.cli import main
+
+    assert main(["render", str(path), "-o", str(out), "-q", *map(str, args)]) == 0
+    return np.asarray(Image.open(out).convert("RGB"))
+
+
+def test_the_first_anaglyph_frame_from_the_cli_has_its_parallax(write_graph, tmp_path, gl):
+    path = _stereo_ball(write_graph)
+    first = _cli_render(path, tmp_path / "a.png")
+    assert _parallax(first) > 3.0, _parallax(first)       # 0.07 before: flat through glasses
+    # the same as a frame rendered once the executor knows the scene
+    g = inkgraph.load(path)
+    ex = Executor(g)
+    req = FrameRequest.make(g)
+    ex.render_array(req)
+    second = ex.render_array(req)
+    assert np.array_equal(first, second[..., :3])
+    assert np.array_equal(np.asarray(g.render())[..., :3], first)   # the Python API's first frame
+
+
+def test_eye_separation_from_the_cli(write_graph, tmp_path, gl):
+    path = _stereo_ball(write_graph)
+    auto = _cli_render(path, tmp_path / "auto.png")
+    g = inkgraph.load(path)
+    cam = Executor(g).prepare(FrameRequest.make(g))
+    auto_mm = float(np.linalg.norm(cam.center - cam.eye)) / 30
+    same = _cli_render(path, tmp_path / "same.png", "--eye-separation", f"{auto_mm!r}")
+    assert np.abs(same.astype(int) - auto.astype(int)).max() <= 1   # 1/30 of the distance is the default
+    narrow = _cli_render(path, tmp_path / "narrow.png", "--eye-separation", "0.05")
+    wide = _cli_render(path, tmp_path / "wide.png", "--eye-separation", str(3 * auto_mm))
+    assert _parallax(narrow) < 0.3 * _parallax(auto) and _parallax(wide) > 1.5 * _parallax(auto)
+    # the flag overrides the graph's setting
+    fixed = _stereo_ball(write_graph, "fixed.json", eye_separation=0.05)
+    assert np.array_equal(_cli_render(fixed, tmp_path / "fixed.png"), narrow)
+    assert np.array_equal(_cli_render(fixed, tmp_path / "f2.png", "--eye-separation", "0"), auto)
+
+
+def test_a_bad_eye_separation_is_one_error(write_graph, tmp_path, capsys, gl):
+    from inkgraph.cli import main
+
+    path = _stereo_ball(write_graph)
+    for cmd in (["render", str(path), "-o", str(tmp_path / "x.png")], ["bench", str(path)], ["animate", str(path), "-o", str(tmp_path / "x/")]):
+        assert main([*cmd, "--eye-separation", "-2"]) == 2
+        out, err = capsys.readouterr()
+        assert err == "error: --eye-separation -2: must be between 0 (automatic) and 1000 mm\n"
+    assert not (tmp_path / "x.png").exists() and not (tmp_path / "x").exists()
+
+
+def test_the_eye_separation_flag_is_documented():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    for cmd in ("render", "animate", "bench"):
+        p = subprocess.run([sys.executable, "-m", "inkgraph.cli", cmd, "--help"], capture_output=True, text=True)
+        assert "--eye-separation MM" in p.stdout, cmd
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    usage = readme.split("## Using it", 1)[1].split("```", 2)[1]
+    assert usage.count("--eye-separation MM") >= 3
+
+
+def test_the_first_frame_of_a_batch_job_and_of_an_animation_has_its_parallax(write_graph, tmp_path, monkeypatch, gl):
+    from PIL import Image
+
+    from inkgraph import animate as animate_mod
+    from inkgraph import batch
+    from inkgraph.manifest import check_manifest
+
+    path = _stereo_ball(write_graph)
+    g = inkgraph.load(path)
+    ex = Executor(g)
+    ex.render_array(FrameRequest.make(g))
+    expected = ex.render_array(FrameRequest.make(g))[..., :3]   # a second frame: the scene known
+    assert _parallax(expected) > 3.0
+    manifest = tmp_path / "m.json"
+    manifest.write_text('{"format_version": 1, "jobs": [{"graph": "stereo.json", "output": "job.png"}]}')
+    (job,) = check_manifest(manifest)
+    batch._drop_executor(job.graph)                 # a fresh worker: this is its first frame
+    assert batch.render_job(job).status == "ok"
+    assert np.array_equal(np.asarray(Image.open(tmp_path / "job.png").convert("RGB")), expected)
+
+    # animate plans its frames as batch jobs; run them here, one after another
+    def serial(jobs, **kw):
+        for j in jobs:
+            batch._drop_executor(j.graph)    # each frame a worker's first
+        return batch.BatchReport(jobs, {j.index: batch.render_job(j) for j in jobs})
+
+    monkeypatch.setattr(animate_mod, "run_jobs", serial)
+    monkeypatch.chdir(tmp_path)
+    mono_path = write_graph(ball_graph(), "mono.json")   # mono settings: the options make it stereo
+    report = animate_mod.animate(str(mono_path), "frames/", frames=1, turntable=360.0, size="96x80", stereo="anaglyph", quiet=True)
+    assert report.exit_status == 0
+    (frame,) = sorted((tmp_path / "frames").glob("frame_*.png"))
+    assert np.array_equal(np.asarray(Image.open(frame).convert("RGB")), expected)
+    animate_mod.animate(str(mono_path), "wide/", frames=1, turntable=360.0, size="96x80", stereo="anaglyph", eye_separation=0.05, quiet=True)
+    (frame,) = sorted((tmp_path / "wide").glob("frame_*.png"))
+    assert _parallax(np.asarray(Image.open(frame).convert("RGB"))) < 0.3 * _parallax(expected)
