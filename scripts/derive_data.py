@@ -28,6 +28,9 @@ Outputs (all in RAS+ millimetre world space of the template)
   ``get_fdata()`` returns probabilities in [0, 1].
 * ``icbm152_2009a/brain_mask.nii.gz`` uint8 0/1: nilearn's brain mask
   (T1 > 0.2 max) OR (GM + WM > 0.5), holes filled, largest component.
+* ``icbm152_2009a/brain_surface.gii`` GIFTI outer brain surface (GM + WM
+  smoothed, marching cubes at 0.5, every 2 voxels; world RAS mm), for
+  ``SurfaceSource``.
 * ``synthetic/skull_synthetic.nii.gz`` SYNTHETIC uint8 shell (1 = skull)
   4..10 mm outside the (closed) brain surface, on a larger grid.
 * ``synthetic/tumour_synthetic.nii.gz`` SYNTHETIC uint8 lumpy blob (1 =
@@ -92,6 +95,11 @@ TUMOUR_SEED = 20240611
 TUMOUR_HUG_MM = 8.0    # pre-selection: CST_R points in this shell around the sphere
 TUMOUR_CANDIDATES = 60
 TUMOUR_MIN_WM = 0.75   # required mean WM probability inside the blob
+SURF_SIGMA_MM = 1.5    # smoothing of GM + WM before the outer surface is cut at 0.5
+SURF_STEP = 2          # marching-cubes step (voxels): keeps the surface under 80k triangles
+SURF_TAUBIN_STEPS = 10
+SURF_TAUBIN_LAMBDA = 0.5
+SURF_TAUBIN_MU = -0.53
 
 # Fit bounds: translation (mm), rotation (deg), log-scale, shear.
 FIT_BOUNDS = [(-15, 15)] * 3 + [(-10, 10)] * 3 + [(np.log(0.85), np.log(1.15))] * 3 \
@@ -488,6 +496,88 @@ def make_tumour(vols, aff, fitted):
     return tum.astype(np.uint8), info
 
 
+def make_surface(vols, aff):
+    """Outer brain surface: marching cubes on the smoothed GM + WM probability at 0.5.
+
+    GM + WM of the cropped grid is smoothed with a Gaussian (SURF_SIGMA_MM), padded
+    by one empty voxel (the brainstem reaches the grid's inferior edge: the pad
+    closes the surface there), cut at 0.5 with marching cubes every SURF_STEP
+    voxels (this keeps the mesh small), reduced to its largest connected piece
+    (the others are the ventricles' inner walls and specks), relaxed by a few
+    Taubin steps (removes the step-2 staircase without shrinking) and wound
+    counter-clockwise seen from outside.  World RAS mm.
+    """
+    import scipy.sparse as sp
+    from skimage import measure
+
+    tissue = (vols["gm"].astype(np.float32) + vols["wm"].astype(np.float32)) / 255.0
+    smooth = np.pad(ndi.gaussian_filter(tissue, SURF_SIGMA_MM), 1)
+    v, f, _, _ = measure.marching_cubes(smooth, 0.5, step_size=SURF_STEP,
+                                        allow_degenerate=False)
+    v = v.astype(np.float64) - 1.0  # undo the pad: voxel indices of the cropped grid
+    f = f.astype(np.int64)
+    n = len(v)
+    edges = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    adj = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    adj = ((adj + adj.T) > 0).astype(np.float64).tocsr()
+    n_comp, lab = sp.csgraph.connected_components(adj, directed=False)
+    sizes = np.bincount(lab[f[:, 0]], minlength=n_comp)
+    keep = int(np.argmax(sizes))
+    f = f[lab[f[:, 0]] == keep]
+    used = np.unique(f)
+    remap = np.full(n, -1, np.int64)
+    remap[used] = np.arange(len(used))
+    v, f = v[used], remap[f]
+    adj = adj[used][:, used]
+    deg = np.asarray(adj.sum(1)).ravel()
+    lap = sp.diags(1.0 / deg) @ adj  # uniform umbrella operator
+    for _ in range(SURF_TAUBIN_STEPS):
+        for w in (SURF_TAUBIN_LAMBDA, SURF_TAUBIN_MU):
+            v = v + w * (lap @ v - v)
+    xyz = v @ aff[:3, :3].T + aff[:3, 3]
+    a, b, c = xyz[f[:, 0]], xyz[f[:, 1]], xyz[f[:, 2]]
+    volume = float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6.0
+    if volume < 0:
+        f = f[:, ::-1]
+        volume = -volume
+    # closed and manifold: every edge is shared by exactly two triangles
+    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    _, counts = np.unique(e, axis=0, return_counts=True)
+    info = {
+        "method": "marching cubes at 0.5 on Gaussian-smoothed (sigma "
+                  f"{SURF_SIGMA_MM} mm) GM + WM probability of the cropped grid, "
+                  f"step {SURF_STEP} voxels, largest connected piece, "
+                  f"{SURF_TAUBIN_STEPS} Taubin steps (lambda {SURF_TAUBIN_LAMBDA}, "
+                  f"mu {SURF_TAUBIN_MU}), counter-clockwise seen from outside",
+        "n_vertices": int(len(xyz)), "n_triangles": int(len(f)),
+        "pieces_dropped": int(n_comp - 1),
+        "closed_manifold": bool((counts == 2).all()),
+        "enclosed_volume_ml": round(volume / 1000.0, 1),
+        "extent_mm_min": [round(float(x), 1) for x in xyz.min(0)],
+        "extent_mm_max": [round(float(x), 1) for x in xyz.max(0)],
+        "coordinates": "world RAS mm (MNI152 2009a), same space as the volumes",
+    }
+    return xyz.astype(np.float32), f.astype(np.int32), info
+
+
+def write_gifti(verts, faces, path):
+    """GIFTI surface (point set + triangles, gzip base64), deterministic bytes."""
+    gii = nib.gifti
+    meta = gii.GiftiMetaData({"GeometricType": "Anatomical",
+                              "Description": "inkgraph bundled outer brain surface "
+                                             "(ICBM152 2009a GM+WM at 0.5)"})
+    pts = gii.GiftiDataArray(np.ascontiguousarray(verts, np.float32),
+                             intent="NIFTI_INTENT_POINTSET", datatype="NIFTI_TYPE_FLOAT32",
+                             encoding="GIFTI_ENCODING_B64GZ", meta=meta,
+                             coordsys=gii.GiftiCoordSystem(3, 3, np.eye(4)))
+    tri = gii.GiftiDataArray(np.ascontiguousarray(faces, np.int32),
+                             intent="NIFTI_INTENT_TRIANGLE", datatype="NIFTI_TYPE_INT32",
+                             encoding="GIFTI_ENCODING_B64GZ")
+    img = gii.GiftiImage(darrays=[pts, tri])
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(img.to_xml())
+
+
 # ---------------------------------------------------------------- writers
 def trk_header(shape, aff):
     return {
@@ -568,6 +658,8 @@ def main() -> int:
                 OUT / "icbm152_2009a/wm.nii.gz")
     write_nifti(make_img(vols["mask"], aff, descrip=f"{tpl} brain mask (derived)"),
                 OUT / "icbm152_2009a/brain_mask.nii.gz")
+    surf_v, surf_f, surface_info = make_surface(vols, aff)
+    write_gifti(surf_v, surf_f, OUT / "icbm152_2009a/brain_surface.gii")
 
     ext_ijk = world_to_vox(aff, ext_pts)
     outside_grid = int((np.any(ext_ijk < -0.5, 1) | np.any(ext_ijk > np.array(shape) - 0.5, 1)).sum())
@@ -588,7 +680,7 @@ def main() -> int:
                 OUT / "synthetic/tumour_synthetic.nii.gz")
 
     write_provenance(src, vol_info, shape, aff, before, after, A, params, centre,
-                     history, outside_grid, groups, skull_info, tumour_info)
+                     history, outside_grid, groups, skull_info, tumour_info, surface_info)
     total = sum(p.stat().st_size for p in OUT.rglob("*") if p.is_file())
     print(f"wrote {OUT} ({total / 1e6:.2f} MB)")
     for k in before:
@@ -620,6 +712,9 @@ OUTPUT_DESCRIPTIONS = {
     "icbm152_2009a/brain_mask.nii.gz": ("brain mask uint8 0/1: (T1 > 0.2 max) OR "
                                         "(GM+WM > 0.5), holes filled, largest component",
                                         False),
+    "icbm152_2009a/brain_surface.gii": ("outer brain surface (GIFTI point set + "
+                                        "triangles, world RAS mm): GM+WM smoothed, "
+                                        "marching cubes at 0.5", False),
     "synthetic/skull_synthetic.nii.gz": ("SYNTHETIC skull shell (1 = skull), 4..10 mm "
                                          "outside the closed brain mask, larger grid", True),
     "synthetic/tumour_synthetic.nii.gz": ("SYNTHETIC tumour mask (1 = tumour), lumpy "
@@ -638,7 +733,7 @@ OUTPUT_DESCRIPTIONS = {
 
 
 def write_provenance(src, vol_info, shape, aff, before, after, A, params, centre,
-                     history, outside_grid, groups, skull_info, tumour_info):
+                     history, outside_grid, groups, skull_info, tumour_info, surface_info):
     tpl_src = {k: {"file": p.name, "sha256": sha256(p)}
                for k, p in src["templates"].items()}
     mb = src["minimal_bundles"]
@@ -707,6 +802,7 @@ def write_provenance(src, vol_info, shape, aff, before, after, A, params, centre
             "points_outside_t1_grid_after": outside_grid,
         },
         "trx_groups": groups,
+        "brain_surface": surface_info,
         "synthetic": {"skull": skull_info, "tumour": tumour_info},
         "licences": {
             "icbm152_2009a": "MNI/McGill permissive copyright notice (see PROVENANCE.md); "
@@ -743,6 +839,7 @@ def provenance_md(prov) -> str:
     tum = prov["synthetic"]["tumour"]
     s = prov["sources"]
     v = prov["volumes"]
+    bs = prov["brain_surface"]
     return f"""# Provenance of `inkgraph.data`
 
 Generated by `scripts/derive_data.py` (deterministic; re-run to rebuild).
@@ -783,6 +880,18 @@ Machine-readable details, including SHA-256 of every file: `provenance.json`.
   `scl_slope = 1/255` (`get_fdata()` gives 0..1).
 * **brain_mask**: (T1 > 0.2 x max, nilearn's `load_mni152_brain_mask` rule) OR
   (GM + WM > 0.5), holes filled (3-D and per axial slice), largest component.
+* **brain_surface.gii**: the outer brain surface as a GIFTI surface (for
+  `SurfaceSource`, as a user's own pial or outer surface would be): GM + WM
+  probability smoothed with a Gaussian of sigma {SURF_SIGMA_MM:g} mm, padded by
+  one empty voxel (closes the surface under the brainstem, where the template
+  is cut), marching cubes at 0.5 every {SURF_STEP} voxels, the largest connected
+  piece kept ({bs['pieces_dropped']} small inner pieces dropped: ventricle walls,
+  specks), {SURF_TAUBIN_STEPS} Taubin smoothing steps (lambda {SURF_TAUBIN_LAMBDA:g},
+  mu {SURF_TAUBIN_MU:g}), triangles counter-clockwise seen from outside.
+  {bs['n_vertices']} vertices, {bs['n_triangles']} triangles, closed manifold:
+  {"yes" if bs['closed_manifold'] else "no"}, enclosed volume {bs['enclosed_volume_ml']} ml;
+  world RAS mm from {bs['extent_mm_min']} to {bs['extent_mm_max']}.
+  Point set float32, triangles int32, both gzip base64 encoded.
 * **Bundles**: the 5 subjects of each bundle are concatenated (250 streamlines
   per bundle, 750 in all). They sit only roughly in template space, so ONE
   12-parameter affine shared by all bundles was fitted (bounded: translation
