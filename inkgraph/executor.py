@@ -299,6 +299,7 @@ class Executor:
             if self._dynamic[nid]:
                 keys[nid] = self._run(nid, camera, request, keys, cam_key)
         self.runtime.check_error("after rendering")
+        self.runtime.uploads.collect()   # between frames: release evicted uploads and those of dropped data
         return {f"{n}.{p}": self._cache[n].outputs[p] for n, p in targets}
 
     def _plan(self, node_ids: list[str]) -> list[str]:
@@ -545,13 +546,7 @@ class Executor:
     def gl_objects(self) -> dict[str, int]:
         """A census of the GL objects this executor and its runtime hold."""
         owned = sum(len(e.owned) for e in self._cache.values())
-        pool = self.runtime.pool
-        return {
-            "cached_results": owned,
-            "pooled_textures": pool.allocated,
-            "textures_in_use": pool.live,
-            "programs": len(self.runtime._programs),
-        }
+        return {"cached_results": owned, **self.runtime.gl_objects()}
 
     def release(self) -> None:
         """Release every cached result (textures go back to the pool)."""

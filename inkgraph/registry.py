@@ -1,7 +1,11 @@
 """The node registry: built-in nodes plus those declared under ``inkgraph.nodes``.
 
 An entry point may name a :class:`~inkgraph.node.Node` subclass, a sequence of them,
-or a module whose ``__all__`` lists them.  A duplicate type name is refused.
+or a module whose ``__all__`` lists them.  The same entry points add port types: a
+:class:`~inkgraph.porttypes.PortType` in such a module's ``__all__`` (or in the
+sequence) goes into `inkgraph.porttypes.PORT_TYPES`, before any node is registered,
+so a plugin's nodes (and another plugin's) may use its types.  A duplicate node or
+port type name is refused.
 """
 from __future__ import annotations
 
@@ -15,9 +19,9 @@ from pydantic import BaseModel
 
 from .errors import GraphError, InkgraphWarning
 from .node import Node
-from .ports import PORT_TYPES
+from .porttypes import PORT_TYPES, PortType
 
-__all__ = ["NodeRegistry", "default_registry", "ENTRY_POINT_GROUP"]
+__all__ = ["NodeRegistry", "default_registry", "register_port_types", "ENTRY_POINT_GROUP"]
 
 ENTRY_POINT_GROUP = "inkgraph.nodes"
 
@@ -61,30 +65,37 @@ class NodeRegistry:
         return cls
 
     def register_from(self, obj: object, origin: str = "") -> None:
-        """Register a class, an iterable of classes, or a module's ``__all__`` nodes."""
+        """Register a class, an iterable of classes and port types, or a module's
+        ``__all__`` nodes and port types (the port types first)."""
+        register_port_types(obj, origin)
+        if isinstance(obj, PortType):
+            return
         if isinstance(obj, ModuleType):
-            names = getattr(obj, "__all__", [n for n in dir(obj) if not n.startswith("_")])
-            for n in names:
-                value = getattr(obj, n)
+            for value in _exported(obj):
                 if isinstance(value, type) and issubclass(value, Node) and value is not Node:
                     self.register(value, origin)
         elif isinstance(obj, type):
             self.register(obj, origin)
         elif isinstance(obj, Iterable):
             for c in obj:
-                self.register(c, origin)
+                if not isinstance(c, PortType):
+                    self.register(c, origin)
         else:
             raise GraphError(f"registry: entry point {origin!r} gave {obj!r}, not a node class or module")
 
     def load_entry_points(self) -> None:
-        """Register the nodes other installed packages declare; a broken one warns."""
+        """Register the port types, then the nodes, other installed packages declare;
+        a plugin that fails to import warns."""
+        loaded = []
         for ep in entry_points(group=ENTRY_POINT_GROUP):
             try:
-                self.register_from(ep.load(), origin=f"{ep.name} = {ep.value}")
-            except GraphError:
-                raise
+                loaded.append((ep.load(), f"{ep.name} = {ep.value}"))
             except Exception as e:  # a broken plugin must not take the tool down
                 warnings.warn(f"plugin {ep.name!r} ({ep.value}) failed to load: {e}", InkgraphWarning)
+        for obj, origin in loaded:       # every plugin's types before any plugin's nodes
+            register_port_types(obj, origin)
+        for obj, origin in loaded:
+            self.register_from(obj, origin)
 
     def get(self, name: str) -> type[Node]:
         return self._types[name]
@@ -103,6 +114,27 @@ class NodeRegistry:
 
     def origin(self, name: str) -> str:
         return self._origin[name]
+
+
+def _exported(module: ModuleType) -> list:
+    names = getattr(module, "__all__", [n for n in dir(module) if not n.startswith("_")])
+    return [getattr(module, n) for n in names]
+
+
+def register_port_types(obj: object, origin: str = "") -> None:
+    """Add the `PortType` objects of an entry point's value (a module's ``__all__``,
+    a sequence, or a port type itself) to `inkgraph.porttypes.PORT_TYPES`."""
+    if isinstance(obj, ModuleType):
+        items = _exported(obj)
+    elif isinstance(obj, PortType):
+        items = [obj]
+    elif isinstance(obj, Iterable) and not isinstance(obj, (str, bytes, type)):
+        items = list(obj)
+    else:
+        items = []
+    for item in items:
+        if isinstance(item, PortType):
+            PORT_TYPES.register(item, origin)
 
 
 _DEFAULT: NodeRegistry | None = None

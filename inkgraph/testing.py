@@ -115,3 +115,4 @@ def release_all() -> None:
     """Release everything the helpers allocated."""
     _release_owned(runtime().pool, _OWNED)
     _OWNED.clear()
+    runtime().uploads.collect()

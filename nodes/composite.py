@@ -47,12 +47,10 @@ class Composite(Node):
         fiber_ink: Vec3 = Field((0.0, 0.0, 0.0), description="Colour of the fibers' cores.")
 
     @staticmethod
-    def _bind(ctx, layer, unit: int, linear: bool = True) -> int:
-        """Bind a layer to a texture unit (sampled linearly: it may be of another size)."""
-        if linear:
-            layer.texture.filter = (ctx.ctx.LINEAR, ctx.ctx.LINEAR)
-        layer.texture.use(unit)
-        return unit
+    def _bind(layer, unit: int, linear: bool = True) -> tuple:
+        """A layer's binding for `GPURuntime.sampling`: sampled linearly (it may be of
+        another size) through a sampler object, its own state untouched."""
+        return (unit, layer.texture, "linear" if linear else "nearest")
 
     def context_ink(self) -> tuple[float, float, float]:
         p = self.params
@@ -85,9 +83,12 @@ class Composite(Node):
                 prog = ctx.program("composite", {"BINARY": binary, "LAYERS": len(layers), "CUT": cut is not None,
                                                  "CUT_LAYERS": len(cut_ink), "SAME_SIZE": same})
                 units = iter(range(32))
-                ink_units = [self._bind(ctx, t, next(units)) for t in layers]
-                cut_unit = self._bind(ctx, cut, next(units), linear=False) if cut is not None else 0
-                cut_units = [self._bind(ctx, t, next(units)) for t in cut_ink]
+                ink_bound = [self._bind(t, next(units)) for t in layers]
+                cut_bound = [self._bind(cut, next(units), linear=False)] if cut is not None else []
+                cut_ink_bound = [self._bind(t, next(units)) for t in cut_ink]
+                ink_units = [b[0] for b in ink_bound]
+                cut_unit = cut_bound[0][0] if cut_bound else 0
+                cut_units = [b[0] for b in cut_ink_bound]
                 ctx.gpu.set_uniforms(
                     prog,
                     u_size=(float(size[0]), float(size[1])),
@@ -97,9 +98,8 @@ class Composite(Node):
                     t_cut=cut_unit,
                     t_cut_ink=np.array(cut_units, "i4").tobytes(),
                 )
-                ctx.gpu.draw_fullscreen(prog, region)
-                for t in marks:
-                    t.texture.filter = (ctx.ctx.NEAREST, ctx.ctx.NEAREST)
+                with ctx.gpu.sampling(*ink_bound, *cut_bound, *cut_ink_bound):
+                    ctx.gpu.draw_fullscreen(prog, region)
             if fibers is not None:
                 fprog = ctx.program("composite_fibers")
                 fibers.texture.use(0)

@@ -36,10 +36,8 @@ class Halo(Node):
         extent = self.params.width * cam.pixel_scale
         # the grid reaches `extent` pixels: beyond that around the fibers' region, no halo
         region = grow_region(fibers.region, extent + 1, size)
-        with ctx.target([out], clear=None if region is None else (0.0, 0.0, 0.0, 0.0)):
-            fibers.texture.filter = (ctx.ctx.NEAREST, ctx.ctx.NEAREST)
-            fibers.texture.use(0)
+        with ctx.target([out], clear=None if region is None else (0.0, 0.0, 0.0, 0.0)), \
+                ctx.gpu.sampling((0, fibers.texture, "nearest")):
             ctx.gpu.set_uniforms(prog, t_fibers=0, u_size=(float(size[0]), float(size[1])), u_extent=extent)
             ctx.gpu.draw_fullscreen(prog, region)
-        out.filter = (ctx.ctx.LINEAR, ctx.ctx.LINEAR)
         return {"halo": TextureData(out, cam, region=region)}

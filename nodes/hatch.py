@@ -94,13 +94,13 @@ class HatchLayer(Node):
         mask = np.zeros(8, "u4")
         for i in p.objects or range(1, 256):
             mask[i >> 5] |= np.uint32(1 << (i & 31))
-        with ctx.target([ink], clear=(0.0, 0.0, 0.0, 0.0)):
-            gbuffer.position.filter = (ctx.ctx.LINEAR, ctx.ctx.LINEAR)
-            gbuffer.position.use(0)
-            if guided:
-                ao.texture.use(1)
-            if halo is not None:
-                halo.texture.use(2)
+        # read through sampler objects: the G-buffer, AO and halo belong to other nodes
+        bindings = [(0, gbuffer.position, "linear")]
+        if guided:
+            bindings.append((1, ao.texture, "linear"))
+        if halo is not None:
+            bindings.append((2, halo.texture, "linear"))
+        with ctx.target([ink], clear=(0.0, 0.0, 0.0, 0.0)), ctx.gpu.sampling(*bindings):
             spacing, blend = self.spacing_mm(cam)
             ctx.gpu.set_uniforms(
                 prog,
@@ -127,7 +127,6 @@ class HatchLayer(Node):
             # background and unselected objects get no ink: only the selected objects' region is shaded
             region = gbuffer.region_of(p.objects)
             ctx.gpu.draw_fullscreen(prog, region)
-            gbuffer.position.filter = (ctx.ctx.NEAREST, ctx.ctx.NEAREST)
         return {"ink": TextureData(ink, cam, display="ink", region=region)}
 
     def screen_margin(self, camera) -> float:

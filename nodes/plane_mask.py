@@ -77,7 +77,7 @@ class PlaneMask(Node):
                 ctx.ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
                 prog["u_view"].write(cam.gl(cam.view))
                 prog["u_proj"].write(cam.gl(cam.proj))
-                vol.texture(ctx.ctx).use(0)
+                ctx.gpu.uploads.texture3d(vol).use(0)   # one copy per context, released with the data
                 prog["t_volume"].value = 0
                 prog["u_volume_from_world"].write(cam.gl(np.linalg.inv(vol.affine)))
                 prog["u_volume_shape"].value = tuple(float(x) for x in vol.array.shape[:3])
@@ -88,7 +88,7 @@ class PlaneMask(Node):
                 _set(prog, "t_position", 2)
                 _set(prog, "u_has_segmentation", segmentation is not None)
                 if segmentation is not None:
-                    segmentation.texture(ctx.ctx).use(1)
+                    ctx.gpu.uploads.texture3d(segmentation).use(1)
                     _write(prog, "u_segmentation_from_world", cam.gl(np.linalg.inv(segmentation.affine)))
                     _set(prog, "u_segmentation_shape", tuple(float(x) for x in segmentation.array.shape[:3]))
                     _set(prog, "u_gray_threshold", p.gray_threshold)

@@ -101,5 +101,4 @@ class SSAO(Node):
                         u_depth_tolerance=p.radius,
                     )
                     ctx.gpu.draw_fullscreen(blur, region)
-        ao.filter = (ctx.ctx.LINEAR, ctx.ctx.LINEAR)
         return {"ao": TextureData(ao, cam, region=region)}

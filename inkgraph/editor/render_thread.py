@@ -33,7 +33,8 @@ import numpy as np
 from ..errors import GraphError, InkgraphError, InkgraphWarning, Problem
 from ..executor import Executor, FrameRequest, downsample, to_image
 from ..graph import Graph, parse_endpoint
-from ..ports import GBufferData, MeshData, StreamlinesData, TextureData, VolumeData
+from ..porttypes import port_type_of
+from ..values import TextureData
 from ..registry import NodeRegistry, default_registry
 
 __all__ = ["RenderThread", "RenderResult", "summarize"]
@@ -131,25 +132,21 @@ class _EditorExecutor(Executor):
 
 
 def summarize(value: Any) -> str:
-    """One line about a port value that is not an image."""
-    if isinstance(value, MeshData):
-        return f"Mesh: {value.n_triangles:,} triangles" + (" (empty)" if value.empty else "")
-    if isinstance(value, VolumeData):
-        shape = "x".join(str(s) for s in value.array.shape)
-        vox = np.sqrt((value.affine[:3, :3] ** 2).sum(0))
-        return f"Volume: {shape} voxels of {vox[0]:.2g}x{vox[1]:.2g}x{vox[2]:.2g} mm, values {float(value.array.min()):.4g}..{float(value.array.max()):.4g}"
-    if isinstance(value, StreamlinesData):
-        return f"Streamlines: {value.n_streamlines:,} streamlines, {len(value.points):,} points"
+    """One line about a port value that is not an image, as its port type gives it."""
     if isinstance(value, list):
         return f"{len(value)} values"
-    return type(value).__name__
+    ptype = port_type_of(value)
+    return ptype.summary(value) if ptype is not None else type(value).__name__
 
 
 def _read_image(value: Any, runtime, name: str) -> np.ndarray:
-    """``to_image``, reading an RGBA8 figure straight back (what ``to_image`` gives for
-    it, without the float round trip: a few milliseconds at 935x888)."""
+    """The port type's preview of ``value``, reading an RGBA8 figure straight back (what
+    ``to_image`` gives for it, without the float round trip: a few milliseconds at 935x888)."""
     if isinstance(value, TextureData) and value.display == "value" and value.texture.dtype == "f1" and value.components == 4:
         return runtime.read_texture(value.texture)
+    ptype = port_type_of(value)
+    if ptype is not None and ptype.previewable:
+        return ptype.preview(value, runtime)
     return to_image(value, runtime, name)
 
 
@@ -416,7 +413,8 @@ class RenderThread:
         for out in renderable:
             try:
                 value = executor.render(frame, [out])[out]
-                if isinstance(value, (TextureData, GBufferData)):
+                ptype = port_type_of(value)
+                if ptype is not None and ptype.previewable:
                     img = downsample(_read_image(value, runtime, out), req_ssaa)
                     result.images[out] = img
                     result.floats[out] = np.multiply(img, np.float32(1 / 255.0), dtype=np.float32).ravel()

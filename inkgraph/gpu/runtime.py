@@ -1,4 +1,5 @@
-"""The headless GPU runtime: one moderngl context, its programs, its texture pool.
+"""The headless GPU runtime: one moderngl context, its programs, its texture pool,
+its uploads of CPU data and its sampler objects.
 
 EGL by default, so the same code runs on a GPU server and on Mesa's llvmpipe;
 ``INKGRAPH_GL_BACKEND`` overrides it (``egl``, ``x11``) and ``INKGRAPH_EGL_DEVICE``
@@ -17,6 +18,7 @@ import numpy as np
 from ..errors import GPUError, ShaderError
 from ..resources import shader_root
 from .pool import TexturePool
+from .uploads import UploadCache
 from .shaders import ShaderSource
 
 __all__ = ["GPURuntime", "get_runtime", "GL_REQUIRE"]
@@ -61,6 +63,8 @@ class GPURuntime:
         self.backend = backend
         self.thread = threading.get_ident()
         self.pool = TexturePool(self.ctx)
+        self.uploads = UploadCache(self.ctx)
+        self._samplers: dict[tuple[str, bool], moderngl.Sampler] = {}
         self._programs: dict[tuple, moderngl.Program] = {}
         self._shader_roots: list[Path] = [shader_root()]
         self._empty_vao: dict[int, moderngl.VertexArray] = {}
@@ -188,6 +192,51 @@ class GPURuntime:
         finally:
             self.ctx.scissor = None
 
+    # -------------------------------------------------------------- sampling
+    def sampler(self, filter: str = "nearest", repeat: bool = False) -> moderngl.Sampler:
+        """The context's sampler object for ``filter`` (``"nearest"`` or ``"linear"``),
+        clamping at the edges unless ``repeat``; made once (at most four exist)."""
+        if filter not in _FILTERS:
+            raise GPUError(f"sampler filter {filter!r}: must be one of {', '.join(_FILTERS)}")
+        key = (filter, bool(repeat))
+        s = self._samplers.get(key)
+        if s is None:
+            f = _FILTERS[filter]
+            s = self.ctx.sampler(repeat_x=repeat, repeat_y=repeat, repeat_z=repeat, filter=(f, f))
+            self._samplers[key] = s
+        return s
+
+    @contextmanager
+    def sampling(self, *bindings):
+        """Bind textures to units, each read through a sampler object, for a draw.
+
+        ``bindings`` are ``(unit, texture, filter)`` triples (``filter`` as in
+        `sampler`).  The sampler decides how the texture is read, whatever state the
+        texture itself holds, so a node never changes the filter of a texture it did
+        not create; on exit the units' samplers are unbound again, so a later pass
+        reads its textures by their own state.
+        """
+        units = []
+        try:
+            for unit, texture, filter in bindings:
+                texture.use(unit)
+                self.sampler(filter).use(unit)
+                units.append((unit, filter))
+            yield
+        finally:
+            for unit, filter in units:
+                self.sampler(filter).clear(unit)
+
+    def gl_objects(self) -> dict[str, int]:
+        """A census of the GL objects this runtime holds beyond the context itself."""
+        return {
+            "pooled_textures": self.pool.allocated,
+            "textures_in_use": self.pool.live,
+            "programs": len(self._programs),
+            "uploads": len(self.uploads),
+            "samplers": len(self._samplers),
+        }
+
     # ---------------------------------------------------------------- errors
     def check_error(self, where: str) -> None:
         """Raise :class:`GPUError` when GL has an error pending."""
@@ -231,7 +280,7 @@ class GPURuntime:
         return tex
 
     def reset_caches(self) -> None:
-        """Drop compiled programs and pooled textures (a cold start, for benchmarks)."""
+        """Drop compiled programs, pooled textures and uploads (a cold start, for benchmarks)."""
         for vao in self._empty_vao.values():
             vao.release()
         for p in self._programs.values():
@@ -239,9 +288,10 @@ class GPURuntime:
         self._programs.clear()
         self._empty_vao.clear()
         self.pool.clear()
+        self.uploads.release()
 
     def release(self) -> None:
-        """Release every program and pooled texture, then the context."""
+        """Release every program, pooled texture, upload and sampler, then the context."""
         for vao in self._empty_vao.values():
             vao.release()
         for p in self._programs.values():
@@ -249,11 +299,16 @@ class GPURuntime:
         self._programs.clear()
         self._empty_vao.clear()
         self.pool.clear()
+        self.uploads.release()
+        for smp in self._samplers.values():
+            smp.release()
+        self._samplers.clear()
         self._home.release()
         self._home_tex.release()
         self.ctx.release()
 
 
+_FILTERS = {"nearest": moderngl.NEAREST, "linear": moderngl.LINEAR}
 STAGE_NAMES = {"FRAGMENT_SHADER": "fragment", "GEOMETRY_SHADER": "geometry", "VERTEX_SHADER": "vertex", "COMPUTE_SHADER": "compute"}
 
 _RUNTIMES: dict[int, GPURuntime] = {}
