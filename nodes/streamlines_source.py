@@ -1,4 +1,4 @@
-"""`StreamlinesSource`: fiber tracts from .trk, .tck (nibabel) or .trx (trx-python)."""
+"""`StreamlinesSource`: fiber tracts from .trk, .tck (nibabel), .trx (trx-python) or .vtk lines."""
 from __future__ import annotations
 
 from pydantic import Field
@@ -6,13 +6,15 @@ from pydantic import Field
 from inkgraph.errors import DataError
 from inkgraph.meshes import streamlines_to_gpu
 from inkgraph.node import Node, NodeParams, Output
-from inkgraph.readers import file_token, read_streamlines
+from inkgraph.readers import WrongKindError, file_token, read_streamlines
+
+from ._source_kinds import with_source_hint
 
 __all__ = ["StreamlinesSource"]
 
 
 class StreamlinesSource(Node):
-    """Read streamlines (TrackVis .trk, MRtrix .tck, TRX .trx) in world RAS millimetres.
+    """Read streamlines (TrackVis .trk, MRtrix .tck, TRX .trx, VTK .vtk lines) in world RAS millimetres.
 
     The points are uploaded to the GPU once; they stay there for every frame.
     """
@@ -21,11 +23,17 @@ class StreamlinesSource(Node):
     outputs = {"streamlines": Output("Streamlines", "Polylines in world mm, points on the GPU.")}
 
     class Params(NodeParams):
-        path: str = Field("builtin:bundles/all_bundles.trx", min_length=1, description="A .trk, .tck or .trx file.", json_schema_extra={"format": "path", "file_kinds": "streamlines"})
+        path: str = Field("builtin:bundles/all_bundles.trx", min_length=1, description="A .trk, .tck, .trx or .vtk (poly data lines) file.", json_schema_extra={"format": "path", "file_kinds": "streamlines"})
+
+    def _read(self, ctx):
+        try:
+            return read_streamlines(ctx.resolve_path(self.params.path))
+        except WrongKindError as e:
+            raise with_source_hint(e) from None
 
     def check(self, ctx) -> list[str]:
         try:
-            read_streamlines(ctx.resolve_path(self.params.path))
+            self._read(ctx)
         except DataError as e:
             return [str(e)]
         return []
@@ -34,4 +42,4 @@ class StreamlinesSource(Node):
         return file_token(ctx.resolve_path(self.params.path))
 
     def run(self, ctx):
-        return {"streamlines": streamlines_to_gpu(ctx, read_streamlines(ctx.resolve_path(self.params.path)))}
+        return {"streamlines": streamlines_to_gpu(ctx, self._read(ctx))}

@@ -54,9 +54,9 @@ def test_bundled_bundles_read():
 
 
 def test_unsupported_streamline_format(tmp_path):
-    p = tmp_path / "x.vtk"
+    p = tmp_path / "x.xyz"
     p.write_text("nope")
-    with pytest.raises(DataError, match=r"x.vtk: unsupported streamline format '.vtk' \(use .trk, .tck or .trx\)"):
+    with pytest.raises(DataError, match=r"x.xyz: unsupported streamline format '.xyz' \(use .trk, .tck, .trx or .vtk\)"):
         read_streamlines(p)
 
 

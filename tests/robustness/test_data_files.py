@@ -75,7 +75,9 @@ def test_single_point_streamlines_render(capsys, write_graph, tmp_path, gl):
         ("bad.trk", b"TRACK" + b"\0" * 50, "bad.trk: not a readable .trk file"),
         ("bad.tck", b"mrtrix tracks\nnonsense\n", "bad.tck: not a readable .tck file"),
         ("bad.trx", b"PK\x03\x04 not a zip", "bad.trx: not a readable .trx file"),
-        ("tracts.vtk", b"# vtk DataFile", "tracts.vtk: unsupported streamline format '.vtk'"),
+        ("tracts.vtk", b"# vtk DataFile", "tracts.vtk: not a readable VTK file"),
+        ("tracts.xyz", b"x y z\n", "tracts.xyz: unsupported streamline format '.xyz' (use .trk, .tck, .trx or .vtk)"),
+        ("lh.pial", b"\xff\xff\xfe" + b"\0" * 60, "lh.pial: is a surface file (FreeSurfer), not streamlines; read it with a SurfaceSource node"),
     ],
 )
 def test_corrupt_streamline_files(capsys, write_graph, tmp_path, name, content, message):
