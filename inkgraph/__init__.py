@@ -6,6 +6,10 @@
 """
 from __future__ import annotations
 
+from . import _source_tree
+
+_source_tree.install()  # imported from a checkout: inkgraph.nodes & co. are the folders beside it
+
 from .errors import DataError, GPUError, GraphError, InkgraphError, ParamError, Problem, ShaderError
 from .executor import Executor, FrameRequest
 from .graph import Graph, Link, NodeSpec

@@ -239,7 +239,7 @@ def animate(
     """
     import sys
 
-    from .graphfile import load_graph
+    from .graphfile import load_graph, resolve_graph_path
     from .manifest import _overrides
 
     if not (1 <= frames <= MAX_FRAMES):
@@ -271,7 +271,7 @@ def animate(
     names = [os.path.relpath(target.frames_dir / f"frame_{i:0{width}d}.png") for i in range(frames)]
     manifest = Manifest(
         format_version=1,
-        defaults=JobDefaults(graph=str(Path(graph).resolve()), set=list(sets), size=size, ssaa=ssaa, dpi=dpi, output_port=output_port),
+        defaults=JobDefaults(graph=str(resolve_graph_path(graph).resolve()), set=list(sets), size=size, ssaa=ssaa, dpi=dpi, output_port=output_port),
         jobs=[JobEntry(output=n, set=f) for n, f in zip(names, per_frame)],
     )
     jobs = plan(manifest, Path.cwd(), [f"frame {i}" for i in range(frames)], source=str(graph))

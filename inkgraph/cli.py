@@ -152,6 +152,21 @@ def _cmd_nodes(args) -> int:
     return 0
 
 
+def _cmd_presets(args) -> int:
+    from .graphfile import presets
+
+    found = presets()
+    if args.json:
+        doc = [{"name": p.name, "title": p.title, "description": p.description, "path": str(p.path)} for p in found]
+        json.dump(doc, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    width = max((len(p.name) for p in found), default=0)
+    for p in found:
+        print(f"{p.name:<{width}}  {p.title}".rstrip())
+    return 0
+
+
 def _cmd_schema(args) -> int:
     from .graphfile import graph_schema
     from .manifest import manifest_schema
@@ -209,18 +224,29 @@ def _cmd_edit(args) -> int:
         raise ParamError(str(e).replace("--size", "--preview-size", 1)) from None
     if args.preview_ssaa is not None and not 1 <= args.preview_ssaa <= 8:
         raise ParamError(f"--preview-ssaa {args.preview_ssaa}: must be between 1 and 8")
-    if args.graph is not None:
-        from .graphfile import load_graph
+    path, as_untitled = args.graph, False
+    if path is not None:
+        from .graphfile import load_graph, resolve_graph_path
 
-        load_graph(args.graph)  # an unreadable file is one error line, before any window opens
+        load_graph(path)  # an unreadable file is one error line, before any window opens
+        resolved = resolve_graph_path(path)
+        if resolved != Path(path).expanduser():  # a preset by name: saving asks for a new file
+            path, as_untitled = str(resolved), True
     from .editor.app import check_display, run_editor
 
     check_display()
-    return run_editor(args.graph, preview_size=size, preview_ssaa=args.preview_ssaa or 2)
+    return run_editor(path, preview_size=size, preview_ssaa=args.preview_ssaa or 2, as_untitled=as_untitled)
+
+
+_GRAPH_HELP = "graph file, or the name of a preset (`inkgraph presets` lists them)"
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = _ArgumentParser(prog="inkgraph", allow_abbrev=False, description="Pen-and-ink illustration of brain fiber tracts, as a GPU node graph.")
+    p = _ArgumentParser(
+        prog="inkgraph", allow_abbrev=False, description="Pen-and-ink illustration of brain fiber tracts, as a GPU node graph.",
+        epilog="GRAPH is a graph file or the name of a preset that comes with inkgraph, from any folder: "
+        "`inkgraph render fig01_in_situ -o fig.png`; `inkgraph presets` lists them.",
+    )
     p.add_argument("--version", action="version", version=f"inkgraph {_version()}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_ArgumentParser)
     _sub = sub.add_parser
@@ -241,7 +267,7 @@ def _parser() -> argparse.ArgumentParser:
         sp.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE", help="override a parameter or view.KEY (repeatable; JSON values)")
 
     r = sub.add_parser("render", help="render a graph to PNG or TIFF")
-    r.add_argument("graph")
+    r.add_argument("graph", help=_GRAPH_HELP)
     r.add_argument("-o", dest="output_file", metavar="OUT", required=True, help="output image (.png, .tif, .tiff)")
     r.add_argument("--output", dest="output_port", metavar="NODE.PORT", help="write this node output instead of the figure")
     r.add_argument("--bits", type=int, choices=[1, 8], help="TIFF: 1 (Group 4 line art) or 8 bits; default 1 for pure black and white")
@@ -250,7 +276,7 @@ def _parser() -> argparse.ArgumentParser:
     r.set_defaults(func=_cmd_render)
 
     v = sub.add_parser("validate", help="check a graph without rendering")
-    v.add_argument("graph")
+    v.add_argument("graph", help=_GRAPH_HELP)
     v.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE")
     v.set_defaults(func=_cmd_validate)
 
@@ -259,12 +285,16 @@ def _parser() -> argparse.ArgumentParser:
     n.add_argument("--markdown", action="store_true", help="the node reference as Markdown (docs/nodes.md)")
     n.set_defaults(func=_cmd_nodes)
 
+    pr = sub.add_parser("presets", help="list the preset graphs that come with inkgraph, by name and title")
+    pr.add_argument("--json", action="store_true", help="machine-readable, with each preset's description and file")
+    pr.set_defaults(func=_cmd_presets)
+
     s = sub.add_parser("schema", help="print the JSON Schema of graph files")
     s.add_argument("--manifest", action="store_true", help="the schema of batch manifests instead")
     s.set_defaults(func=_cmd_schema)
 
     b = sub.add_parser("bench", help="time cold, orbit and parameter-change frames, per node")
-    b.add_argument("graph")
+    b.add_argument("graph", help=_GRAPH_HELP)
     b.add_argument("--frames", type=int, default=20, help="frames per measurement (default 20)")
     b.add_argument("--param", metavar="NODE.PARAM", help="numeric parameter to vary for the parameter-change timing")
     b.add_argument("--json", action="store_true")
@@ -287,7 +317,7 @@ def _parser() -> argparse.ArgumentParser:
     bt.set_defaults(func=_cmd_batch)
 
     a = sub.add_parser("animate", help="turntable, zoom or parameter sweep to .gif, .mp4 or a folder of frames")
-    a.add_argument("graph")
+    a.add_argument("graph", help=_GRAPH_HELP)
     a.add_argument("-o", dest="output_file", metavar="OUT", required=True, help="OUT.gif, OUT.mp4, or FRAMES_DIR/ for PNG frames")
     a.add_argument("--frames", type=int, default=36, metavar="N", help="number of frames (default 36)")
     a.add_argument("--fps", type=float, default=12.0, help="frames per second of the video (default 12)")
@@ -299,7 +329,7 @@ def _parser() -> argparse.ArgumentParser:
     cluster_opts(a)
     a.set_defaults(func=_cmd_animate)
     e = sub.add_parser("edit", help="open the node editor (a window) on a graph, or on a new one")
-    e.add_argument("graph", nargs="?", help="graph file to open (default: a new, untitled graph)")
+    e.add_argument("graph", nargs="?", help="graph file to open, or a preset's name (opened as an untitled copy); default: a new, untitled graph")
     e.add_argument("--preview-size", metavar="WxH", help="render previews at this size (default: fit the panel)")
     e.add_argument("--preview-ssaa", type=int, metavar="N", help="supersampling of the previews (default 2; 1 is fastest)")
     e.set_defaults(func=_cmd_edit)

@@ -27,6 +27,7 @@ __all__ = ["Graph", "NodeSpec", "Link", "RenderSettings", "parse_endpoint", "ID_
 
 ID_PATTERN = r"^[A-Za-z_][A-Za-z0-9_\-]*$"
 _ID_RE = re.compile(ID_PATTERN)
+REPR_SIZE = 480  # longer side of the picture a notebook shows for a graph (`Graph._repr_png_`)
 
 
 def parse_endpoint(text: str) -> tuple[str, str]:
@@ -361,6 +362,21 @@ class Graph:
     def executor(self):
         """The executor `render` uses (run counts and timings live there)."""
         return self._executor
+
+    def _repr_png_(self) -> bytes | None:
+        """The figure as PNG, so that Jupyter shows ``g`` itself as what it draws.
+
+        At most ``REPR_SIZE`` pixels on its longer side, in the proportions of the
+        graph's ``settings.size``, with the dpi scaled alike so that marks keep their
+        size relative to the figure (a thumbnail, not a crop).  A graph without an
+        output has no picture (Jupyter then prints its repr).
+        """
+        if self.output is None:
+            return None
+        w, h = self.settings.size
+        scale = min(1.0, REPR_SIZE / max(w, h))
+        size = (max(1, round(w * scale)), max(1, round(h * scale)))
+        return self.render(size=size, dpi=self.settings.dpi * scale)._repr_png_()
 
     # ------------------------------------------------------------- comparison
     def to_dict(self) -> dict:

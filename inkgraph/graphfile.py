@@ -2,12 +2,19 @@
 
 Top level: ``format_version``, ``nodes`` (``id``, ``type``, ``params``, optional
 ``editor``), ``links`` (``{"from": "NODE.PORT", "to": "NODE.PORT"}``), ``view``,
-``output`` and optional ``settings``, ``title``, ``description``.  Loading never runs
-code from the file: node types resolve only through the registry.
+``output`` and optional ``settings``, ``title`` (one line) and ``description`` (a
+paragraph).  Loading never runs code from the file: node types resolve only through
+the registry.
+
+Presets are graph files installed with inkgraph (package ``inkgraph.graphs``); a
+bare name (``fig01_in_situ``, with or without ``.json``) that is no file names one,
+from any folder (`resolve_graph_path`).  ``inkgraph presets`` lists them by title.
 """
 from __future__ import annotations
 
+import difflib
 import json
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal, Optional
 
@@ -18,10 +25,23 @@ from .fileio import atomic_write
 from .graph import ID_PATTERN, Graph, Link, NodeSpec, RenderSettings
 from .view import View
 
-__all__ = ["FORMAT_VERSION", "load_graph", "save_graph", "graph_from_dict", "graph_to_dict", "graph_schema", "dumps"]
+__all__ = [
+    "FORMAT_VERSION",
+    "load_graph",
+    "save_graph",
+    "graph_from_dict",
+    "graph_to_dict",
+    "graph_schema",
+    "dumps",
+    "Preset",
+    "presets",
+    "find_preset",
+    "resolve_graph_path",
+]
 
 FORMAT_VERSION = 1
 MAX_GRAPH_BYTES = 16 * 1024 * 1024
+PRESET_SUFFIX = ".json"
 _ENDPOINT = r"^[A-Za-z_][A-Za-z0-9_\-]*\.[A-Za-z_][A-Za-z0-9_]*$"
 
 
@@ -44,8 +64,8 @@ class GraphFile(BaseModel):
 
     model_config = ConfigDict(extra="forbid", title="inkgraph graph")
     format_version: Literal[1] = Field(description="Version of this file format.")
-    title: str = ""
-    description: str = ""
+    title: str = Field("", description="One line naming the figure (`inkgraph presets` lists it).")
+    description: str = Field("", description="What the figure shows, in a paragraph.")
     nodes: list[_NodeEntry]
     links: list[_LinkEntry] = Field(default_factory=list)
     view: View = Field(default_factory=View)
@@ -147,8 +167,82 @@ def dumps(graph: Graph) -> str:
     return json.dumps(graph_to_dict(graph), indent=2) + "\n"
 
 
+@dataclass(frozen=True)
+class Preset:
+    """A preset graph installed with inkgraph (package ``inkgraph.graphs``)."""
+
+    name: str
+    path: Path
+    title: str
+    description: str
+
+
+def presets() -> list[Preset]:
+    """The installed presets, by name; a file that is not a readable graph is left out."""
+    from .resources import presets_root
+
+    out = []
+    for p in sorted(presets_root().glob("*" + PRESET_SUFFIX)):
+        try:
+            doc = json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+            continue
+        if isinstance(doc, dict):
+            out.append(Preset(p.stem, p, str(doc.get("title") or ""), str(doc.get("description") or "")))
+    return out
+
+
+def _preset_name(text: str) -> str | None:
+    """``"fig01_in_situ"`` or ``"fig01_in_situ.json"`` to ``"fig01_in_situ"``; None for
+    anything with a folder in it or another extension."""
+    p = Path(text)
+    if not text or p.parent != Path(".") or p.name in (".", ".."):
+        return None
+    if p.suffix == PRESET_SUFFIX:
+        return p.stem
+    return None if p.suffix else p.name
+
+
+def find_preset(name: str) -> Path | None:
+    """The file of the installed preset ``name`` (with or without ``.json``), or None."""
+    from .resources import presets_root
+
+    stem = _preset_name(str(name))
+    if stem is None:
+        return None
+    p = presets_root() / (stem + PRESET_SUFFIX)
+    return p if p.is_file() else None
+
+
+def resolve_graph_path(path: str | Path, base_dir: Path | None = None) -> Path:
+    """Where the graph ``path`` names: the file itself (relative to ``base_dir``, default
+    the working directory) when it exists, else the installed preset of that name when
+    ``path`` is a bare name (``fig01_in_situ``, with or without ``.json``), else the
+    file as given (reading it then says there is no such file).
+    """
+    p = Path(path).expanduser()
+    candidate = p if p.is_absolute() or base_dir is None else Path(base_dir) / p
+    if candidate.exists():
+        return candidate
+    return find_preset(str(path)) or candidate
+
+
+def _missing_graph(name: str, text: str) -> DataError:
+    stem = _preset_name(text)
+    hint = ""
+    if stem is not None:
+        names = [p.name for p in presets()]
+        close = [n for n in names if n.startswith(stem)] or difflib.get_close_matches(stem, names, n=1)
+        if close:
+            hint = f" (did you mean the preset {close[0]!r}? `inkgraph presets` lists them)"
+    return DataError(f"{name}: no such file{hint}")
+
+
 def load_graph(path: str | Path) -> Graph:
-    """Read a graph file.  Relative data paths in it resolve against its folder.
+    """Read a graph file, or an installed preset by name (see `resolve_graph_path`).
+
+    Relative data paths in it resolve against its folder (a preset's: the installed
+    presets' folder).
 
     Raises
     ------
@@ -157,10 +251,11 @@ def load_graph(path: str | Path) -> Graph:
     GraphError
         The JSON is not a valid graph document.
     """
-    path = Path(path)
-    name = str(path)
+    given = Path(path)
+    path = resolve_graph_path(given)
+    name = str(given) if path == given.expanduser() else str(path)  # a preset: its file
     if not path.exists():
-        raise DataError(f"{name}: no such file")
+        raise _missing_graph(name, str(given))
     if path.is_dir():
         raise DataError(f"{name}: is a folder, not a graph file")
     size = path.stat().st_size

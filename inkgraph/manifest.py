@@ -14,7 +14,8 @@ number of override columns named ``NODE.PARAM`` or ``view.KEY`` (an empty cell s
 nothing).  Values are JSON where they parse, as with ``--set``.
 
 Paths in a manifest (graphs, outputs, and override values of path parameters such
-as ``t1.path``) are relative to the manifest's folder.  `plan` checks every row
+as ``t1.path``) are relative to the manifest's folder; a graph given by a bare name
+that is no file there is the installed preset of that name.  `plan` checks every row
 before anything runs: the graph loads and validates with the row's overrides
 applied, the output has a known image type and can be written, no two rows write
 the same file.  Data files are read where the job runs, so one subject's missing
@@ -36,7 +37,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from .errors import DataError, GraphError, InkgraphError, Problem
 from .executor import FrameRequest, parse_size
 from .graph import Graph, parse_endpoint
-from .graphfile import graph_to_dict, load_graph
+from .graphfile import graph_to_dict, load_graph, resolve_graph_path
 from .imageio import IMAGE_SUFFIXES, read_image_text
 from .registry import NodeRegistry, default_registry
 from .resources import BUILTIN_PREFIX
@@ -67,7 +68,7 @@ Overrides = Union[dict[str, Any], list[str]]
 class _Common(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
-    graph: Optional[str] = Field(None, min_length=1, description="Graph file, relative to the manifest's folder.")
+    graph: Optional[str] = Field(None, min_length=1, description="Graph file, relative to the manifest's folder, or a preset's name (`inkgraph presets`).")
     set: Overrides = Field(
         default_factory=dict,
         description="Overrides like --set: {'NODE.PARAM': value, 'view.KEY': value} or ['NODE.PARAM=VALUE', ...].",
@@ -425,7 +426,7 @@ def plan(
     d = manifest.defaults
     problems = list(problems or [])
     default_sets = _overrides(d.set, f"{source}: defaults", problems)
-    default_graph = str(Path(graph).resolve()) if graph is not None else (str((base / d.graph).resolve()) if d.graph else None)
+    default_graph = str(resolve_graph_path(graph).resolve()) if graph is not None else (str(resolve_graph_path(d.graph, base).resolve()) if d.graph else None)
     graphs: dict[str, Graph | InkgraphError] = {}
     digests: dict[str, str] = {}
     graph_users: dict[str, list[str]] = {}
@@ -436,7 +437,7 @@ def plan(
         out_path = (base / Path(entry.output).expanduser()).resolve()
         where = f"{source}: {label} ({entry.output})"
         n_before = len(problems)
-        gpath = str((base / entry.graph).resolve()) if entry.graph else default_graph
+        gpath = str(resolve_graph_path(entry.graph, base).resolve()) if entry.graph else default_graph
         if gpath is None:
             problems.append(Problem(where, "no graph: give 'graph' in the job or in 'defaults', or --graph"))
             continue

@@ -207,6 +207,17 @@ def test_csv_manifest_plans_its_rows(tmp_path):
     assert jobs[0].graph == str(GRAPH.resolve()) and jobs[0].size == (935, 888) and jobs[0].ssaa == 2
 
 
+def test_a_manifest_may_name_presets(tmp_path):
+    """A graph given by a bare name that is no file beside the manifest is the preset."""
+    doc = {"format_version": 1, "defaults": {"graph": "hatched_brain", "size": SIZE},
+           "jobs": [{"output": "a.png"}, {"output": "b.png", "graph": "fig07_stipple_gray_matter.json"}]}
+    (tmp_path / "m.json").write_text(json.dumps(doc))
+    jobs = check_manifest(tmp_path / "m.json")
+    assert [j.graph for j in jobs] == [str(GRAPH), str(presets_root() / "fig07_stipple_gray_matter.json")]
+    (tmp_path / "fig07_stipple_gray_matter.json").write_text(GRAPH.read_text())  # a file there comes first
+    assert check_manifest(tmp_path / "m.json")[1].graph == str(tmp_path / "fig07_stipple_gray_matter.json")
+
+
 def test_data_paths_in_overrides_resolve_against_the_manifest(tmp_path):
     (tmp_path / "sub").mkdir()
     m = write_manifest(tmp_path / "sub", [{"output": "a.png", "set": {"t1.path": "scans/s01_t1.nii.gz"}}, {"output": "b.png", "set": {"t1.path": "builtin:icbm152_2009a/t1.nii.gz"}}])

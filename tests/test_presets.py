@@ -55,3 +55,131 @@ def test_default_preset_from_the_command_line_with_zero_arguments(tmp_path):
                        capture_output=True, text=True, cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert Image.open(out).size == tuple(json.loads((presets_root() / "fig07_stipple_gray_matter.json").read_text())["settings"]["size"])
+
+
+# ------------------------------------------------------------ presets by name
+def run_cli(capsys, *args):
+    from inkgraph.cli import main
+
+    code = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_presets_lists_each_by_name_with_its_title(capsys):
+    code, out, err = run_cli(capsys, "presets")
+    assert code == 0 and err == ""
+    lines = out.splitlines()
+    names = [line.split("  ", 1)[0] for line in lines]
+    assert names == sorted(p[: -len(".json")] for p in PRESETS)
+    assert "fig01_in_situ" in names and "hatched_brain" in names
+    # two spaces after the longest name, every title in one column
+    column = max(len(n) for n in names) + 2
+    for line, name in zip(lines, names):
+        title = json.loads((presets_root() / f"{name}.json").read_text())["title"]
+        assert line == name.ljust(column) + title
+    fig01 = lines[names.index("fig01_in_situ")]
+    assert fig01.split()[:1] == ["fig01_in_situ"] and fig01.endswith("  Fig. 1: fiber tracts in situ")
+
+
+def test_every_preset_has_a_one_line_title_and_a_description():
+    for name in PRESETS:
+        doc = json.loads((presets_root() / name).read_text())
+        assert doc.get("title") and "\n" not in doc["title"] and len(doc["title"]) <= 72, name
+        assert len(doc.get("description", "")) > 40, name
+
+
+def test_presets_json_has_descriptions_and_files(capsys):
+    code, out, _ = run_cli(capsys, "presets", "--json")
+    assert code == 0
+    doc = {p["name"]: p for p in json.loads(out)}
+    assert set(doc) == {p[: -len(".json")] for p in PRESETS}
+    assert doc["fig01_in_situ"]["path"] == str(presets_root() / "fig01_in_situ.json")
+    assert doc["fig01_in_situ"]["description"].startswith("Paper Fig. 1:")
+
+
+@pytest.mark.parametrize("name", ["hatched_brain", "hatched_brain.json"])
+def test_a_preset_by_name_from_any_folder(capsys, tmp_path, monkeypatch, name):
+    """No such file in the working directory: the installed preset of that name."""
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run_cli(capsys, "validate", name)
+    assert code == 0, err
+    assert out == f"{name}: ok (6 nodes, 6 links)\n"
+    g = inkgraph.load(name)
+    assert g.base_dir == presets_root() and g.title == "Hatched brain"
+
+
+def test_a_preset_by_name_renders_from_another_folder(capsys, tmp_path, monkeypatch, gl):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run_cli(capsys, "render", "fig07_stipple_gray_matter", "-o", "x.png", "--size", "80x76", "--ssaa", "1")
+    assert code == 0, err
+    img = np.asarray(Image.open(tmp_path / "x.png").convert("L"))
+    assert img.shape == (76, 80) and (img < 128).mean() > 0.02  # its builtin: data resolved
+
+
+def test_a_file_of_that_name_wins_over_the_preset(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    doc = json.loads((presets_root() / "hatched_brain.json").read_text())
+    doc["title"] = "my own"
+    (tmp_path / "hatched_brain.json").write_text(json.dumps(doc))
+    assert inkgraph.load("hatched_brain.json").title == "my own"
+    assert inkgraph.load("hatched_brain").title == "Hatched brain"  # no file 'hatched_brain': the preset
+
+
+def test_a_presets_relative_data_paths_resolve_against_its_folder(capsys, tmp_path, monkeypatch, write_graph):
+    """A preset that names a file beside it finds it from any working directory."""
+    from conftest import ball_graph
+
+    import inkgraph.resources
+
+    shelf = tmp_path / "shelf"
+    shelf.mkdir()
+    write_graph(ball_graph())  # writes ball.nii.gz into tmp_path
+    (tmp_path / "ball.nii.gz").rename(shelf / "ball.nii.gz")
+    (shelf / "ball_preset.json").write_text(json.dumps(ball_graph("ball.nii.gz")))
+    monkeypatch.setattr(inkgraph.resources, "presets_root", lambda: shelf)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    code, out, err = run_cli(capsys, "validate", "ball_preset")
+    assert code == 0, err  # the data check found shelf/ball.nii.gz
+    assert out == "ball_preset: ok (6 nodes, 6 links)\n"
+
+
+@pytest.mark.parametrize(
+    "name,expected",
+    [
+        ("fig01", "error: fig01: no such file (did you mean the preset 'fig01_in_situ'? `inkgraph presets` lists them)\n"),
+        ("fig01_in_sity.json", "error: fig01_in_sity.json: no such file (did you mean the preset 'fig01_in_situ'? `inkgraph presets` lists them)\n"),
+        ("nothing_like_it", "error: nothing_like_it: no such file\n"),
+        ("sub/fig01_in_situ", "error: sub/fig01_in_situ: no such file\n"),  # a path is never a preset
+    ],
+)
+def test_a_name_that_is_no_file_and_no_preset(capsys, tmp_path, monkeypatch, name, expected):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run_cli(capsys, "render", name, "-o", "x.png")
+    assert (code, out, err) == (2, "", expected)
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_edit_opens_a_preset_by_name_as_an_untitled_copy(capsys, tmp_path, monkeypatch):
+    import inkgraph.editor.app as app
+
+    opened = {}
+    monkeypatch.setattr(app, "check_display", lambda: None)
+    monkeypatch.setattr(app, "run_editor", lambda path, **kw: opened.update(path=path, **kw) or 0)
+    monkeypatch.chdir(tmp_path)
+    assert run_cli(capsys, "edit", "fig01_in_situ")[0] == 0
+    assert opened["path"] == str(presets_root() / "fig01_in_situ.json") and opened["as_untitled"] is True
+    (tmp_path / "mine.json").write_text((presets_root() / "hatched_brain.json").read_text())
+    assert run_cli(capsys, "edit", "mine.json")[0] == 0
+    assert opened["path"] == "mine.json" and opened["as_untitled"] is False
+
+
+def test_help_and_readme_say_how_to_name_a_preset(capsys):
+    code, out, _ = run_cli(capsys, "--help")
+    assert code == 0 and "presets" in out and "inkgraph render fig01_in_situ -o fig.png" in " ".join(out.split())
+    code, out, _ = run_cli(capsys, "render", "--help")
+    assert "the name of a preset" in " ".join(out.split())
+    readme = " ".join((Path(__file__).resolve().parent.parent / "README.md").read_text().split())
+    assert "inkgraph presets" in readme and "inkgraph render fig01_in_situ" in readme
