@@ -216,6 +216,7 @@ def animate(
     output_port: str | None = None,
     workers: int | None = None,
     scheduler: str | None = None,
+    security=None,
     force: bool = False,
     quiet: bool = False,
     stdout=None,
@@ -274,14 +275,15 @@ def animate(
         defaults=JobDefaults(graph=str(resolve_graph_path(graph).resolve()), set=list(sets), size=size, ssaa=ssaa, dpi=dpi, output_port=output_port),
         jobs=[JobEntry(output=n, set=f) for n, f in zip(names, per_frame)],
     )
-    jobs = plan(manifest, Path.cwd(), [f"frame {i}" for i in range(frames)], source=str(graph))
+    # the frames go where the command line's -o says (a manifest's outputs are confined, a user's own are not)
+    jobs = plan(manifest, Path.cwd(), [f"frame {i}" for i in range(frames)], source=str(graph), allow_outside=True)
     if target.kind != "frames":
         from .fileio import check_writable
 
         check_writable(target.path)
     target.frames_dir.mkdir(parents=True, exist_ok=True)
     log = str(target.frames_dir / "animate.log")
-    report = run_jobs(jobs, workers=workers, scheduler=scheduler, force=force, log=log, quiet=quiet, title=f"animation of {graph}", stdout=stdout, stderr=stderr)
+    report = run_jobs(jobs, workers=workers, scheduler=scheduler, security=security, force=force, log=log, quiet=quiet, title=f"animation of {graph}", stdout=stdout, stderr=stderr)
     out = stdout or sys.stdout
     if report.exit_status != 0:
         if not quiet:

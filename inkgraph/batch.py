@@ -18,6 +18,7 @@ others; its ``error:`` lines are printed and written to the log.
 """
 from __future__ import annotations
 
+import ipaddress
 import json
 import logging
 import os
@@ -37,7 +38,7 @@ from typing import Iterator, TextIO
 from .errors import DataError, InkgraphError, InkgraphWarning, ParamError
 from .manifest import RECORD_KEY, Job, check_manifest, graph_digest, is_up_to_date
 
-__all__ = ["JobResult", "BatchReport", "render_job", "run_jobs", "run_batch", "default_workers", "log_path_for"]
+__all__ = ["JobResult", "BatchReport", "render_job", "run_jobs", "run_batch", "default_workers", "log_path_for", "cluster_security"]
 
 _MAX_EXECUTORS = 4  # graphs whose executors a worker keeps (least recently used go)
 _CONNECT_TIMEOUT_S = 10
@@ -194,19 +195,140 @@ def _quiet_dask() -> None:
         logging.getLogger(name).setLevel(logging.ERROR)
 
 
+_ENCRYPTED = ("tls", "wss")  # dask protocols that run over TLS
+_TLS_SETTINGS = (  # (option, Security field, Dask configuration key)
+    ("--tls-ca-file", "tls_ca_file", "distributed.comm.tls.ca-file"),
+    ("--tls-cert", "tls_client_cert", "distributed.comm.tls.client.cert"),
+    ("--tls-key", "tls_client_key", "distributed.comm.tls.client.key"),
+)
+
+
+def _scheduler_host(scheduler: str) -> tuple[str, str]:
+    """``"tls://10.0.0.5:8786"`` to ``("tls", "10.0.0.5")``."""
+    protocol, _, rest = scheduler.partition("://")
+    if not protocol or not rest:
+        raise ParamError(f"--scheduler {scheduler!r}: expected an address such as tcp://HOST:PORT")
+    rest = rest.split("/", 1)[0]
+    if rest.startswith("["):  # [IPv6]:PORT
+        return protocol.lower(), rest[1:].split("]", 1)[0]
+    return protocol.lower(), rest.rsplit(":", 1)[0] if rest.count(":") == 1 else rest
+
+
+def _is_loopback(host: str) -> bool:
+    if host.lower() == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:  # a host name: it is only known once resolved, so not known to be this machine
+        return False
+
+
+def cluster_security(
+    scheduler: str | None,
+    *,
+    ca_file: str | None = None,
+    cert: str | None = None,
+    key: str | None = None,
+):
+    """The :class:`distributed.Security` this client reaches ``scheduler`` with.
+
+    A ``tls://`` scheduler needs the cluster's CA certificate and a certificate and
+    key for this client, signed by that CA (Dask's TLS is mutual: the scheduler
+    admits only holders of such a certificate).  Each comes from its argument, else
+    from Dask's configuration (``distributed.comm.tls.ca-file``, ``.client.cert``,
+    ``.client.key``), so a site's existing setup works; the key may also sit in the
+    certificate's file.  They are loaded here, so a wrong file is one error before
+    anything runs.  A plain ``tcp://`` address of another machine warns once: anyone
+    who can reach such a scheduler can run code on its workers.  ``None`` (the local
+    cluster, on 127.0.0.1) takes no certificates.
+
+    Raises
+    ------
+    ParamError
+        A malformed address, certificates without a ``tls://`` scheduler, a missing
+        or unloadable file, or a ``tls://`` scheduler without certificates.
+    """
+    given = {opt: value for (opt, _, _), value in zip(_TLS_SETTINGS, (ca_file, cert, key)) if value}
+    if scheduler is None:
+        if given:
+            raise ParamError(f"{next(iter(given))}: only with --scheduler tls://HOST:PORT (the local cluster stays on 127.0.0.1)")
+        return None
+    import dask
+    from distributed import Security
+
+    protocol, host = _scheduler_host(scheduler)
+    if protocol not in _ENCRYPTED:
+        if given:
+            raise ParamError(f"{next(iter(given))}: only with a tls:// scheduler, not {scheduler!r}")
+        if dask.config.get("distributed.comm.require-encryption", None):
+            raise ParamError(f"--scheduler {scheduler!r}: Dask's configuration requires encryption "
+                             "(distributed.comm.require-encryption); use a tls:// address")
+        if not _is_loopback(host):
+            warnings.warn(f"--scheduler {scheduler!r}: plain TCP is neither encrypted nor authenticated, so anyone who can "
+                          "reach the scheduler can run code on its workers; use tls:// with certificates (docs/batch.md)",
+                          InkgraphWarning, stacklevel=2)
+        return Security(require_encryption=False)
+    fields, missing = {}, []
+    for (opt, name, config_key), value in zip(_TLS_SETTINGS, (ca_file, cert, key)):
+        where = opt
+        if not value:
+            value, where = dask.config.get(config_key, None), f"{config_key} (Dask's configuration)"
+        if not value:
+            if name != "tls_client_key":  # the key may be in the certificate's file
+                missing.append(f"{opt} (or {config_key} in Dask's configuration)")
+            continue
+        if "\n" not in str(value):  # Dask's configuration may hold the PEM text itself
+            path = Path(str(value)).expanduser()
+            if not path.is_file():
+                raise ParamError(f"{where} {str(value)!r}: no such file")
+            if not os.access(path, os.R_OK):
+                raise ParamError(f"{where} {str(value)!r}: not readable")
+            value = str(path)
+        fields[name] = value
+    if missing:
+        raise ParamError(f"--scheduler {scheduler!r}: TLS needs {' and '.join(missing)}")
+    security = Security(require_encryption=True, **fields)
+    import ssl
+
+    try:
+        security.get_connection_args("client")  # loads the CA, the certificate and its key
+    except (ssl.SSLError, OSError, ValueError) as e:
+        names = ", ".join(f"{opt} {str(fields.get(name))!r}" for opt, name, _ in _TLS_SETTINGS if fields.get(name))
+        raise ParamError(f"--scheduler {scheduler!r}: cannot load the TLS files ({names}): {e}") from None
+    return security
+
+
+def _connect_error(scheduler: str, e: Exception) -> ParamError:
+    """What a failed connection to ``scheduler`` tells the user."""
+    from distributed.comm.core import CommClosedError
+
+    text = str(e)
+    if "Timed out" in text or isinstance(e, TimeoutError):
+        return ParamError(f"--scheduler {scheduler!r}: no scheduler answered within {_CONNECT_TIMEOUT_S} s ({e})")
+    if _scheduler_host(scheduler)[0] in _ENCRYPTED and ("SSL" in text or "TLS" in text):
+        if "does not match" in text or "CERTIFICATE_VERIFY_FAILED" in text:  # this client checked the scheduler's
+            why = "the scheduler's certificate is not signed by the CA of --tls-ca-file"
+        else:  # the scheduler closed the handshake: it refused this client's certificate
+            why = "the scheduler refused this client's certificate (is it signed by the cluster's CA?)"
+        return ParamError(f"--scheduler {scheduler!r}: the TLS handshake failed: {why} ({text})")
+    if isinstance(e, CommClosedError):
+        return ParamError(f"--scheduler {scheduler!r}: the scheduler closed the connection (does it want tls://?) ({text})")
+    return ParamError(f"--scheduler {scheduler!r}: could not connect ({text})")
+
+
 @contextmanager
-def _open_client(workers: int | None, scheduler: str | None, n_jobs: int) -> Iterator[tuple[object, str]]:
+def _open_client(workers: int | None, scheduler: str | None, n_jobs: int, security=None) -> Iterator[tuple[object, str]]:
     import dask
     from dask.distributed import Client, LocalCluster
 
     _quiet_dask()
     if scheduler:
-        if "://" not in scheduler:
-            raise ParamError(f"--scheduler {scheduler!r}: expected an address such as tcp://HOST:PORT")
+        if security is None:
+            security = cluster_security(scheduler)
         try:
-            client = Client(scheduler, timeout=_CONNECT_TIMEOUT_S, set_as_default=False)
+            client = Client(scheduler, timeout=_CONNECT_TIMEOUT_S, set_as_default=False, security=security)
         except (OSError, TimeoutError, ValueError) as e:
-            raise ParamError(f"--scheduler {scheduler!r}: no scheduler answered within {_CONNECT_TIMEOUT_S} s ({e})") from None
+            raise _connect_error(scheduler, e) from None
         try:
             try:
                 client.wait_for_workers(1, timeout=_WORKER_TIMEOUT_S)
@@ -341,6 +463,7 @@ def run_jobs(
     *,
     workers: int | None = None,
     scheduler: str | None = None,
+    security=None,
     force: bool = False,
     log: str | None = None,
     quiet: bool = False,
@@ -355,8 +478,11 @@ def run_jobs(
     workers : int, optional
         Size of the local cluster (default `default_workers`); ignored with ``scheduler``.
     scheduler : str, optional
-        ``tcp://HOST:PORT`` of a running dask scheduler; its workers must see the same
-        files (graphs, data, outputs) at the same paths.
+        ``tls://HOST:PORT`` (or ``tcp://``) of a running dask scheduler; its workers
+        must see the same files (graphs, data, outputs) at the same paths.
+    security : distributed.Security, optional
+        How to reach ``scheduler`` (default: `cluster_security` of it, which takes
+        its TLS files from Dask's configuration).
     force : bool
         Render jobs whose output is up to date too.
     log : str, optional
@@ -388,7 +514,7 @@ def run_jobs(
             if j.index in results:
                 logger.entry(j, results[j.index])
         if todo:
-            _run_todo(todo, by_index, results, report, logger, workers, scheduler, quiet, out, err)
+            _run_todo(todo, by_index, results, report, logger, workers, scheduler, quiet, out, err, security)
         report.seconds = time.perf_counter() - t0
         logger.write(f"# {report.summary()}")
     finally:
@@ -396,7 +522,7 @@ def run_jobs(
     return report
 
 
-def _run_todo(todo, by_index, results, report, logger, workers, scheduler, quiet, out, err) -> None:
+def _run_todo(todo, by_index, results, report, logger, workers, scheduler, quiet, out, err, security=None) -> None:
     from tqdm import tqdm
 
     # Jobs of one graph and one set of view-independent overrides next to each
@@ -404,7 +530,7 @@ def _run_todo(todo, by_index, results, report, logger, workers, scheduler, quiet
     order = sorted(todo, key=lambda j: (j.graph, repr([o for o in j.overrides if not o[0].startswith("view.")]), j.index))
     tty = not quiet and hasattr(err, "isatty") and err.isatty()
     t0 = time.perf_counter()
-    with _open_client(workers, scheduler, len(todo)) as (client, where):
+    with _open_client(workers, scheduler, len(todo), security) as (client, where):
         from dask.distributed import as_completed
 
         report.where = where
@@ -456,16 +582,29 @@ def run_batch(
     *,
     graph: str | Path | None = None,
     log: str | None = None,
+    out_dir: str | Path | None = None,
+    allow_outside: bool = False,
     **kwargs,
 ) -> BatchReport:
     """Check a manifest file and run it (see `run_jobs` for the other options).
+
+    Outputs resolve against ``out_dir`` (default: the manifest's folder) and may not
+    leave it unless ``allow_outside`` (see :func:`inkgraph.manifest.plan`); with
+    ``out_dir`` the default log goes there too, so nothing is written beside the
+    manifest.
 
     Raises
     ------
     GraphError
         Before anything runs, with every bad row named.
     """
-    jobs = check_manifest(manifest, graph=graph)
+    jobs = check_manifest(manifest, graph=graph, out_dir=out_dir, allow_outside=allow_outside)
+    if log is None and out_dir is not None:
+        try:
+            Path(out_dir).expanduser().mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise DataError(f"--out-dir {str(out_dir)!r}: cannot make the folder: {e.strerror}") from None
+        log = str(Path(out_dir).expanduser() / Path(log_path_for(manifest)).name)
     log = log or log_path_for(manifest)
     from .fileio import check_writable
 

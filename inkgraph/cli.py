@@ -195,10 +195,19 @@ def _cmd_bench(args) -> int:
     return 0
 
 
+def _security(args):
+    """The TLS settings of ``--scheduler`` (checked before any work; see `cluster_security`)."""
+    from .batch import cluster_security
+
+    return cluster_security(args.scheduler, ca_file=args.tls_ca_file, cert=args.tls_cert, key=args.tls_key)
+
+
 def _cmd_batch(args) -> int:
     from .batch import run_batch
 
-    report = run_batch(args.manifest, graph=args.graph, log=args.log, workers=args.workers, scheduler=args.scheduler, force=args.force, quiet=args.quiet)
+    security = _security(args)
+    report = run_batch(args.manifest, graph=args.graph, log=args.log, workers=args.workers, scheduler=args.scheduler, force=args.force, quiet=args.quiet,
+                       security=security, out_dir=args.out_dir, allow_outside=args.allow_outside)
     return report.exit_status
 
 
@@ -209,7 +218,7 @@ def _cmd_animate(args) -> int:
     report = animate(
         args.graph, args.output_file, frames=args.frames, fps=args.fps, turntable=args.turntable, zoom=args.zoom,
         sweeps=args.sweep, sets=args.set, size=args.size, ssaa=args.ssaa, dpi=args.dpi, output_port=args.output_port,
-        workers=args.workers, scheduler=args.scheduler, force=args.force, quiet=args.quiet,
+        workers=args.workers, scheduler=args.scheduler, security=_security(args), force=args.force, quiet=args.quiet,
         stereo=args.stereo, eye_separation=args.eye_separation, max_tile=args.max_tile,
     )
     return report.exit_status
@@ -305,14 +314,19 @@ def _parser() -> argparse.ArgumentParser:
     def cluster_opts(sp):
         c = sp.add_mutually_exclusive_group()
         c.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: one per GPU, else half the cores)")
-        c.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on an existing dask cluster instead")
+        c.add_argument("--scheduler", metavar="tls://HOST:PORT", help="run on an existing dask cluster instead (tls:// with the --tls-* files, or tcp://)")
+        sp.add_argument("--tls-ca-file", metavar="FILE", help="TLS: the cluster's CA certificate (default: distributed.comm.tls.ca-file of Dask's configuration)")
+        sp.add_argument("--tls-cert", metavar="FILE", help="TLS: this client's certificate (default: distributed.comm.tls.client.cert)")
+        sp.add_argument("--tls-key", metavar="FILE", help="TLS: this client's private key (default: distributed.comm.tls.client.key, or in --tls-cert's file)")
         sp.add_argument("--force", action="store_true", help="render outputs that are up to date too")
         sp.add_argument("-q", "--quiet", action="store_true", help="no progress and no summary; errors only")
 
     bt = sub.add_parser("batch", help="render the jobs of a manifest (JSON or CSV) on a dask cluster")
     bt.add_argument("manifest")
     bt.add_argument("--graph", metavar="GRAPH", help="graph for jobs that name none (replaces defaults.graph)")
-    bt.add_argument("--log", metavar="FILE", help="log file (default: MANIFEST.log beside the manifest)")
+    bt.add_argument("--log", metavar="FILE", help="log file (default: MANIFEST.log beside the manifest, or in --out-dir)")
+    bt.add_argument("--out-dir", metavar="DIR", help="write the outputs under DIR instead of the manifest's folder")
+    bt.add_argument("--allow-outside", action="store_true", help="let the manifest's outputs leave their folder (absolute paths, '..', links to elsewhere)")
     cluster_opts(bt)
     bt.set_defaults(func=_cmd_batch)
 

@@ -20,6 +20,13 @@ before anything runs: the graph loads and validates with the row's overrides
 applied, the output has a known image type and can be written, no two rows write
 the same file.  Data files are read where the job runs, so one subject's missing
 scan fails its job alone.
+
+Manifests travel between people, so outputs stay in the manifest's folder (or the
+folder given as ``out_dir``): an absolute path, a ``..`` that climbs out, or a
+symbolic link to elsewhere on the way is a problem of its row unless
+``allow_outside`` (``--allow-outside``).  Reading is the user's business: graphs and
+data may be anywhere.  Nothing in a manifest or graph runs code: node types resolve
+only through the registry, values are JSON, and jobs reach the workers as that data.
 """
 from __future__ import annotations
 
@@ -100,7 +107,7 @@ class JobDefaults(_Common):
 class JobEntry(_Common):
     """One render: a graph with overrides, written to ``output``."""
 
-    output: str = Field(min_length=1, description="Image file to write (.png, .tif, .tiff), relative to the manifest's folder.")
+    output: str = Field(min_length=1, description="Image file to write (.png, .tif, .tiff), relative to the manifest's folder, which it may not leave.")
 
 
 class Manifest(BaseModel):
@@ -391,6 +398,38 @@ def _check_output(path: Path) -> str | None:
     return None
 
 
+_ALLOW_HINT = "(--allow-outside lets a manifest write anywhere)"
+
+
+def _confined_output(output: str, root: Path, root_name: str, allow_outside: bool) -> tuple[Path, str | None]:
+    """Where ``output`` (as the manifest wrote it) lands under ``root`` (a resolved
+    folder), and why it may not be written there, if it may not.
+
+    A manifest travels between people, so it may not write outside its folder: not
+    through an absolute or ``~`` path, not up through ``..``, not through a symbolic
+    link whose target lies outside (the check resolves every link on the way).
+    """
+    given = Path(output)
+    path = (root / given.expanduser()).resolve()
+    if allow_outside:
+        return path, None
+    inside = f"{root_name} {str(root)!r}"
+    if given.is_absolute() or output.startswith("~"):
+        kind = "an absolute path" if given.is_absolute() else "a path in a home folder"
+        return path, f"output {output!r} is {kind}; a manifest's outputs stay in {inside} {_ALLOW_HINT}"
+    if not Path(os.path.normpath(root / given)).is_relative_to(root):
+        return path, f"output {output!r} leads out of {inside} through '..' {_ALLOW_HINT}"
+    if not path.is_relative_to(root):
+        step = root
+        for part in given.parts:
+            step = step / part
+            if step.is_symlink() and not step.resolve().is_relative_to(root):
+                break
+        return path, (f"output {output!r} goes through the symbolic link {str(step)!r} to {str(step.resolve())!r}, "
+                      f"outside {inside} {_ALLOW_HINT}")
+    return path, None
+
+
 def plan(
     manifest: Manifest,
     base_dir: str | Path,
@@ -399,6 +438,8 @@ def plan(
     graph: str | Path | None = None,
     registry: NodeRegistry | None = None,
     problems: list[Problem] | None = None,
+    out_dir: str | Path | None = None,
+    allow_outside: bool = False,
 ) -> list[Job]:
     """Check every job of ``manifest`` and resolve it into a :class:`Job`.
 
@@ -413,6 +454,11 @@ def plan(
     graph : path, optional
         Graph for jobs that name none, replacing ``defaults.graph`` (relative to the
         working directory, like any command-line path).
+    out_dir : path, optional
+        Folder that outputs resolve against instead of ``base_dir``.
+    allow_outside : bool
+        Let outputs leave that folder (an absolute path, ``..``, a symbolic link
+        to elsewhere); by default each such output is a problem.
 
     Raises
     ------
@@ -422,6 +468,8 @@ def plan(
     """
     reg = registry or default_registry()
     base = Path(base_dir).resolve()
+    out_root = Path(out_dir).expanduser().resolve() if out_dir is not None else base
+    out_root_name = "--out-dir" if out_dir is not None else "the manifest's folder"
     labels = labels or [f"job {i + 1}" for i in range(len(manifest.jobs))]
     d = manifest.defaults
     problems = list(problems or [])
@@ -434,9 +482,11 @@ def plan(
     jobs: list[Job] = []
     for i, entry in enumerate(manifest.jobs):
         label = labels[i]
-        out_path = (base / Path(entry.output).expanduser()).resolve()
+        out_path, outside = _confined_output(entry.output, out_root, out_root_name, allow_outside)
         where = f"{source}: {label} ({entry.output})"
         n_before = len(problems)
+        if outside:
+            problems.append(Problem(where, outside))
         gpath = str(resolve_graph_path(entry.graph, base).resolve()) if entry.graph else default_graph
         if gpath is None:
             problems.append(Problem(where, "no graph: give 'graph' in the job or in 'defaults', or --graph"))
@@ -502,8 +552,15 @@ def plan(
     return jobs
 
 
-def check_manifest(path: str | Path, graph: str | Path | None = None, registry: NodeRegistry | None = None) -> list[Job]:
+def check_manifest(
+    path: str | Path,
+    graph: str | Path | None = None,
+    registry: NodeRegistry | None = None,
+    out_dir: str | Path | None = None,
+    allow_outside: bool = False,
+) -> list[Job]:
     """Load and `plan` a manifest file: its jobs, or one :class:`GraphError` with
-    every problem of every row."""
+    every problem of every row (``out_dir`` and ``allow_outside`` as in `plan`)."""
     m, labels, problems = load_manifest(path)
-    return plan(m, Path(path).resolve().parent, labels, source=str(path), graph=graph, registry=registry, problems=problems)
+    return plan(m, Path(path).resolve().parent, labels, source=str(path), graph=graph, registry=registry, problems=problems,
+                out_dir=out_dir, allow_outside=allow_outside)
