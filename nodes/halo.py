@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from pydantic import Field
 
+from inkgraph.errors import ParamError
 from inkgraph.node import Input, Node, NodeParams, Output
 from inkgraph.ports import TextureData, grow_region
 
@@ -15,11 +16,20 @@ class Halo(Node):
     Fed to `HatchLayer`'s ``halo`` input it thins (and optionally lightens) the hatching
     near fibers: a continuous transition from context to focus without transparency.
     The grid's extent is the halo's width.
+
+    With ``fiber_depth`` and ``gbuffer`` (the ones a depth-sorted `Composite` gets),
+    only fibers in front of the surfaces count: the context is thinned where the
+    fibers it makes room for are seen, never over a fiber hidden behind a surface
+    (paper §3.4).  Without them every fiber counts, as in a see-through composite.
     """
 
     category = "Fibers"
     view_dependent = True
-    inputs = {"fibers": Input("Texture", description="FiberRender's fibers (g = covered).")}
+    inputs = {
+        "fibers": Input("Texture", description="FiberRender's fibers (g = covered)."),
+        "fiber_depth": Input("Texture", required=False, description="FiberRender's depth: with gbuffer, only fibers in front of the surfaces count."),
+        "gbuffer": Input("GBuffer", required=False, description="The surfaces that hide fibers in a depth-sorted composite."),
+    }
     outputs = {"halo": Output("Mask", "Fraction 0..1 of fiber pixels around each pixel.")}
 
     class Params(NodeParams):
@@ -28,16 +38,23 @@ class Halo(Node):
     def screen_margin(self, camera) -> float:
         return self.params.width * camera.pixel_scale + 1.0
 
-    def run(self, ctx, fibers):
+    def run(self, ctx, fibers, fiber_depth=None, gbuffer=None):
+        if (fiber_depth is None) != (gbuffer is None):
+            given, missing = ("fiber_depth", "gbuffer") if gbuffer is None else ("gbuffer", "fiber_depth")
+            raise ParamError(f"input {given!r} is linked but {missing!r} is not: a depth-sorted halo needs both (a see-through one neither)")
+        depth_sorted = gbuffer is not None
         cam = fibers.camera or ctx.camera
         size = fibers.size
         out = ctx.texture(size, 1, "f1")
-        prog = ctx.program("halo")
+        prog = ctx.program("halo", {"DEPTH_SORTED": depth_sorted})
         extent = self.params.width * cam.pixel_scale
         # the grid reaches `extent` pixels: beyond that around the fibers' region, no halo
         region = grow_region(fibers.region, extent + 1, size)
-        with ctx.target([out], clear=None if region is None else (0.0, 0.0, 0.0, 0.0)), \
-                ctx.gpu.sampling((0, fibers.texture, "nearest")):
-            ctx.gpu.set_uniforms(prog, t_fibers=0, u_size=(float(size[0]), float(size[1])), u_extent=extent)
+        bindings, uniforms = [(0, fibers.texture, "nearest")], {}
+        if depth_sorted:
+            bindings += [(1, fiber_depth.texture, "nearest"), (2, gbuffer.normal, "nearest")]
+            uniforms = {"t_fiber_depth": 1, "t_normal": 2}
+        with ctx.target([out], clear=None if region is None else (0.0, 0.0, 0.0, 0.0)), ctx.gpu.sampling(*bindings):
+            ctx.gpu.set_uniforms(prog, t_fibers=0, u_size=(float(size[0]), float(size[1])), u_extent=extent, **uniforms)
             ctx.gpu.draw_fullscreen(prog, region)
         return {"halo": TextureData(out, cam, region=region)}

@@ -5,6 +5,7 @@
 #include "lib/fullscreen.glsl"
 
 #if defined FRAGMENT_SHADER
+#include "lib/fiber_visibility.glsl"
 uniform sampler2D t_fibers;      // r: core ink, g: covered
 uniform sampler2D t_fiber_depth; // eye depth of the fiber, mm
 uniform sampler2D t_normal;      // surfaces: w = eye depth, 0 = none
@@ -20,8 +21,7 @@ void main() {
     vec4 f = texture(t_fibers, uv);
     if (f.g < 0.5) discard;
     if (u_depth_sorted && u_has_surfaces) {
-        float surface = texture(t_normal, uv).w;
-        if (surface > 0.0 && texture(t_fiber_depth, uv).r > surface) discard;
+        if (!fiber_visible(texture(t_fiber_depth, uv).r, texture(t_normal, uv).w)) discard;
     }
     f_color = vec4(f.r > 0.5 ? u_ink : u_paper, 1.0);
 }

@@ -1,19 +1,36 @@
 // The halo around fibers in the context (paper §3.4): for every pixel, the fraction
 // of a 5x5 sampling grid, spanning the halo width, that falls on fibers (core or halo).
+// DEPTH_SORTED: only fibers the depth-sorted composite shows count (those in front of
+// the surfaces), so no halo thins a surface over a fiber hidden behind it.
 #include "lib/fullscreen.glsl"
+
+#ifndef DEPTH_SORTED
+#define DEPTH_SORTED 0
+#endif
 
 #if defined FRAGMENT_SHADER
 uniform sampler2D t_fibers;   // g: covered by a fiber
 uniform vec2 u_size;
 uniform float u_extent;       // half the grid's extent, framebuffer px
+#if DEPTH_SORTED
+#include "lib/fiber_visibility.glsl"
+uniform sampler2D t_fiber_depth;  // eye depth of the fiber, mm (nearest, like t_fibers)
+uniform sampler2D t_normal;       // surfaces: w = eye depth, 0 = none (nearest)
+#endif
 in vec2 v_uv;
 layout(location = 0) out float f_halo;
+
 void main() {
     float hits = 0.0;
     for (int y = -2; y <= 2; ++y)
         for (int x = -2; x <= 2; ++x) {
             vec2 p = gl_FragCoord.xy + vec2(x, y) * (u_extent * 0.5);
-            hits += texture(t_fibers, p / u_size).g > 0.5 ? 1.0 : 0.0;
+            vec2 uv = p / u_size;
+            bool fiber = texture(t_fibers, uv).g > 0.5;
+#if DEPTH_SORTED
+            fiber = fiber && fiber_visible(texture(t_fiber_depth, uv).r, texture(t_normal, uv).w);
+#endif
+            hits += fiber ? 1.0 : 0.0;
         }
     f_halo = hits / 25.0;
 }
