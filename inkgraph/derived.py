@@ -25,9 +25,9 @@ import numpy as np
 
 __all__ = ["DerivedCache", "derived_cache", "nbytes_of", "DEFAULT_DERIVED_BUDGET"]
 
-#: Default budget in bytes (``$INKGRAPH_DERIVED_MB`` overrides it): six smoothed
+#: Default budget in bytes (``$INKGRAPH_DERIVED_MB`` overrides it): five smoothed
 #: copies of the bundled 1 mm brain (34 MB each) with room to spare.
-DEFAULT_DERIVED_BUDGET = 256 * 2**20
+DEFAULT_DERIVED_BUDGET = 192 * 2**20
 
 
 def nbytes_of(value: Any) -> int:
@@ -135,7 +135,7 @@ _CACHE_LOCK = threading.Lock()
 
 
 def derived_cache() -> DerivedCache:
-    """The process-wide cache (budget ``$INKGRAPH_DERIVED_MB`` megabytes, default 256)."""
+    """The process-wide cache (budget ``$INKGRAPH_DERIVED_MB`` megabytes, default 192)."""
     global _CACHE
     with _CACHE_LOCK:
         if _CACHE is None:

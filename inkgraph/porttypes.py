@@ -247,8 +247,8 @@ _BUILTIN = (
              pin_shape="circle", summarizer=_texture_summary, previewer=_image_preview),
     PortType("Image", TextureData, "An RGBA8 colour image.", _TEXTURE, color=(255, 214, 84), pin_shape="circle",
              summarizer=_texture_summary, previewer=_image_preview),
-    PortType("Planes", PlanesData, "Cutting planes (point and normal each) in world millimetres.", color=(235, 120, 160),
-             pin_shape="quad", summarizer=_planes_summary, crosses_processes=True),
+    PortType("Planes", PlanesData, "Cutting planes (point and normal each) in world millimetres.", color=(230, 130, 190),
+             pin_shape="triangle", summarizer=_planes_summary, crosses_processes=True),
 )
 
 PORT_TYPES = PortTypeRegistry()
