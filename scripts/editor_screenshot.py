@@ -58,7 +58,7 @@ def main(argv=None) -> int:
             xt.button(2, False)
             _frames(app, 3)
         if a.select in app.model.graph.nodes:
-            app._inspected = a.select
+            app.preview.inspect(a.select)
         app.wait_for_preview(300)
         _frames(app, 5)
         app.screenshot(a.out)

@@ -51,7 +51,7 @@ def main(graph: str, out_dir: str) -> int:
         report["runs_first"] = app.renderer.run_counts()
 
         # a slider drag on the hatching spacing: three steps, one undo step
-        tag, _ = app._widgets[("hatch", "spacing")]
+        tag, _ = app.panels.widgets[("hatch", "spacing")]
         for v in (8.0, 9.0, 10.0):
             fire(tag, v)
             app.step()
@@ -62,14 +62,14 @@ def main(graph: str, out_dir: str) -> int:
         button = next(b for b, name, _, _ in app._palette_items if name == "HatchLayer")
         fire(button)
         app.step()
-        new_id = app._inspected
+        new_id = app.preview.inspected
         report["new_id"] = new_id
 
         # a refused link (a Mesh into a GBuffer input), then the real one, dragged on the canvas
         canvas_cb = dpg.get_item_callback("ig_canvas")
-        call(canvas_cb, "ig_canvas", (app._attrs[("iso", "mesh", "out")], app._attrs[(new_id, "gbuffer", "in")]))
+        call(canvas_cb, "ig_canvas", (app.canvas.attrs[("iso", "mesh", "out")], app.canvas.attrs[(new_id, "gbuffer", "in")]))
         app.step()
-        call(canvas_cb, "ig_canvas", (app._attrs[("gbuffer", "gbuffer", "out")], app._attrs[(new_id, "gbuffer", "in")]))
+        call(canvas_cb, "ig_canvas", (app.canvas.attrs[("gbuffer", "gbuffer", "out")], app.canvas.attrs[(new_id, "gbuffer", "in")]))
         app.step()
         result = app.wait_for_preview()
         fig = app.model.graph.output
@@ -78,7 +78,7 @@ def main(graph: str, out_dir: str) -> int:
         if sel in result.images:
             np.save(out / "selected.npy", result.images[sel])
         report.update(size=list(result.size), ssaa=result.ssaa, dpi=result.dpi, errors=result.errors,
-                      node_errors=result.node_errors, links_shown=len(app._links))
+                      node_errors=result.node_errors, links_shown=len(app.canvas.links))
 
         # save through the Save As dialog
         dialog_cb = dpg.get_item_callback("ig_save_dialog")
@@ -94,17 +94,17 @@ def main(graph: str, out_dir: str) -> int:
         report["canvas_rect"] = list(app.canvas_rect())
         report["figure_rect"] = [int(c) for c in dpg.get_item_rect_min("ig_fig_img")]
         report["node_rects"] = {n: [int(c) for c in dpg.get_item_rect_min(t)] + [int(c) for c in dpg.get_item_rect_size(t)]
-                                for n, t in app._nodes.items()}
+                                for n, t in app.canvas.nodes.items()}
         report["messages"] = app.messages
 
         # delete the G-buffer node, whose output has three links, then undo (the
         # view deletes links before nodes: Dear PyGui 2.3 can crash otherwise)
         app.model.delete_nodes(["gbuffer"])
         app.step()
-        report["after_delete"] = {"nodes": sorted(app._nodes), "links": len(app._links)}
+        report["after_delete"] = {"nodes": sorted(app.canvas.nodes), "links": len(app.canvas.links)}
         call(dpg.get_item_callback("ig_menu_undo"), "ig_menu_undo")
         app.step()
-        report["after_undo"] = {"nodes": sorted(app._nodes), "links": len(app._links),
+        report["after_undo"] = {"nodes": sorted(app.canvas.nodes), "links": len(app.canvas.links),
                                 "dpg_links": len(dpg.get_item_children("ig_canvas", 0))}
 
         # real pointer input (XTEST): orbit by dragging the figure, zoom with the wheel,
@@ -150,7 +150,7 @@ def main(graph: str, out_dir: str) -> int:
             app.wait_for_preview()
             runs = app.renderer.run_counts()
             undo_before = len(app.model._undo)
-            slider = app._widgets[(new_id, "width")][0]
+            slider = app.panels.widgets[(new_id, "width")][0]
             sx, sy = at(slider, 0.1)
             drag((sx, sy), (sx + 60, sy))
             app.wait_for_preview()
@@ -161,17 +161,19 @@ def main(graph: str, out_dir: str) -> int:
 
             # drag links pin to pin: a refused one (Mesh into GBuffer), then a good one
             def pin(nid, port, kind):
-                text = dpg.get_item_children(app._attrs[(nid, port, kind)], 1)[0]
+                text = dpg.get_item_children(app.canvas.attrs[(nid, port, kind)], 1)[0]
                 (tx, ty), (tw, th) = dpg.get_item_rect_min(text), dpg.get_item_rect_size(text)
-                (nx, _), (nw, _) = dpg.get_item_rect_min(app._nodes[nid]), dpg.get_item_rect_size(app._nodes[nid])
+                (nx, _), (nw, _) = dpg.get_item_rect_min(app.canvas.nodes[nid]), dpg.get_item_rect_size(app.canvas.nodes[nid])
                 return vx + (nx + nw if kind == "out" else nx), vy + ty + th / 2
 
+            seen = len(app.messages)
             drag(pin("iso", "mesh", "out"), pin(new_id, "gbuffer", "in"))
-            report["pointer_refused"] = app.messages[-1]
+            # the status bar also confirms frames as they come back: the refusal is the error
+            report["pointer_refused"] = next((m for m in app.messages[seen:] if m[0] == "error"), None)
             drag(pin("ssao", "ao", "out"), pin(new_id, "ao", "in"))
             report["pointer_link"] = {"undo_label": app.model.undo_label,
                                       "linked": any(l.from_str == "ssao.ao" and l.to_str == f"{new_id}.ao" for l in app.model.graph.links),
-                                      "shown": len(app._links)}
+                                      "shown": len(app.canvas.links)}
 
             # keyboard shortcuts: Ctrl+Z undoes the link just made, Ctrl+Y redoes it
             def chord(*keys):
@@ -193,24 +195,24 @@ def main(graph: str, out_dir: str) -> int:
             undone = not any(l.to_str == f"{new_id}.ao" for l in app.model.graph.links)
             chord("Control_L", "y")
             redone = any(l.to_str == f"{new_id}.ao" for l in app.model.graph.links)
-            report["keys"] = {"undone": undone, "redone": redone, "links_shown": len(app._links)}
+            report["keys"] = {"undone": undone, "redone": redone, "links_shown": len(app.canvas.links)}
             pointer.close()
 
         # the quit guard: an unsaved edit, a close request, Cancel, then Discard
         app.running = True
-        fire(app._widgets[("hatch", "lit")][0], 0.7)
+        fire(app.panels.widgets[("hatch", "lit")][0], 0.7)
         app.step()
         app.model.autosave()
         recovery = app.model.recovery_path
         report["recovery_written"] = recovery.exists()
-        app._on_close_request()
+        app.files.close_request()
         app.step()
         report["guard_shown"] = bool(dpg.is_item_shown("ig_guard"))
         report["guard_text"] = dpg.get_value("ig_guard_text")
         fire("ig_guard_cancel")
         app.step()
         report["running_after_cancel"] = app.running
-        app._on_close_request()
+        app.files.close_request()
         fire("ig_guard_discard")
         app.step()
         report["running_after_discard"] = app.running

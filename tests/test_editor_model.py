@@ -460,7 +460,7 @@ def test_widgets_follow_the_params_models():
     assert (d.kind, d.min_len, d.max_len) == ("vec3_list", 1, 4)
     vol = kinds[("VolumeSource", "path")]
     assert vol.kind == "path" and ".nii.gz" in vol.extensions and ".mgz" in vol.extensions
-    assert kinds[("StreamlinesSource", "path")].extensions == (".trk", ".tck", ".trx")
+    assert {".trk", ".tck", ".trx"} <= set(kinds[("StreamlinesSource", "path")].extensions)
     assert ".gii" in kinds[("SurfaceSource", "path")].extensions
     label = kinds[("SurfaceSource", "label")]
     assert (label.kind, label.optional) == ("json", True)

@@ -117,6 +117,7 @@ class EditorModel:
         self.path: Path | None = Path(path).resolve() if path else None
         self.selection: list[str] = []
         self.revision = 0  # bumped on every change of the graph (edits, undo, load)
+        self.last_change: str | None = None  # what made the current revision ("Undo Set ..."); None: a load
         self.pending_recovery: Recovery | None = None
         self.max_undo = 500
         self._undo: list[Command] = []
@@ -166,7 +167,7 @@ class EditorModel:
         self._state = self._saved_state = 0
         self.pending_recovery = None
         self._session = _new_session()
-        self._changed()
+        self._changed(None)
         self._autosaved_revision = self.revision
 
     @property
@@ -301,6 +302,7 @@ class EditorModel:
         before = self._snapshot()
         self._restore(rec.graph_doc)
         self._push(Command(f"Recover autosave of {rec.when}", before, self._snapshot()))
+        self.last_change = self._undo[-1].label
         if rec.path != self.recovery_path:
             try:
                 rec.path.unlink()
@@ -332,10 +334,11 @@ class EditorModel:
         self.graph.title = g.title
         self.graph.description = g.description
         self.selection = [n for n in self.selection if n in self.graph.nodes]
-        self._changed()
+        self._changed(None)
 
-    def _changed(self) -> None:
+    def _changed(self, what: str | None) -> None:
         self.revision += 1
+        self.last_change = what
 
     def _push(self, cmd: Command) -> None:
         self._serial += 1
@@ -366,7 +369,7 @@ class EditorModel:
             if top is not None:
                 top.open = False
             self._push(Command(label, before, after, key, open=coalesce))
-        self._changed()
+        self._changed(label)
         return result
 
     def end_gesture(self, key: tuple | None = None) -> None:
@@ -408,6 +411,7 @@ class EditorModel:
         cmd.open = False
         self._redo.append(cmd)
         self._restore(cmd.before)
+        self.last_change = f"Undo {cmd.label}"
         self._state = self._undo[-1].serial if self._undo else 0
         return True
 
@@ -418,6 +422,7 @@ class EditorModel:
         cmd = self._redo.pop()
         self._undo.append(cmd)
         self._restore(cmd.after)
+        self.last_change = f"Redo {cmd.label}"
         self._state = cmd.serial
         return True
 
@@ -687,7 +692,9 @@ class EditorModel:
         def do():
             spec.params[name] = stored
 
-        self._edit(f"Set {node_id}.{name} = {stored!r}", do, key=("param", node_id, name), coalesce=coalesce)
+        shown = repr(stored)  # a long value (a list of planes) would make an unreadable undo label
+        label = f"Set {node_id}.{name} = {shown}" if len(shown) <= 40 else f"Set {node_id}.{name}"
+        self._edit(label, do, key=("param", node_id, name), coalesce=coalesce)
         return stored
 
     def reset_param(self, node_id: str, name: str) -> None:

@@ -41,7 +41,8 @@ class WidgetSpec:
     name : str
     kind : str
         ``slider_float``, ``input_float``, ``slider_int``, ``input_int``, ``checkbox``,
-        ``combo``, ``color``, ``vec3``, ``vec3_list``, ``path``, ``text`` or ``json``
+        ``combo``, ``color``, ``vec3``, ``vec3_list``, ``planes`` (a list of models with a
+        ``point`` and a ``normal``), ``path``, ``text`` or ``json``
         (a text field holding a JSON value; empty means ``None`` when allowed).
     lo, hi : float or None
         The model's bounds (``ge``/``gt`` and ``le``/``lt``).
@@ -50,7 +51,7 @@ class WidgetSpec:
     extensions : tuple of str
         For ``path``: the file dialog's filters.
     min_len, max_len : int or None
-        For ``vec3_list``.
+        For ``vec3_list`` and ``planes``.
     optional : bool
         ``None`` is a valid value.
     default : Any
@@ -105,6 +106,14 @@ def _default(info: FieldInfo) -> Any:
         return None
 
 
+def _is_plane_model(tp) -> bool:
+    """A pydantic model of a plane: a ``point`` and a ``normal``, each a ``Vec3``."""
+    if not (isinstance(tp, type) and issubclass(tp, BaseModel)):
+        return False
+    fields = tp.model_fields
+    return set(fields) == {"point", "normal"} and all(fields[f].annotation == _VEC3 for f in fields)
+
+
 def widget_spec(name: str, info: FieldInfo) -> WidgetSpec:
     """The widget for one field of a ``Params`` model."""
     tp, optional = _strip_optional(info.annotation)
@@ -134,6 +143,8 @@ def widget_spec(name: str, info: FieldInfo) -> WidgetSpec:
         spec.kind = "color" if name.lower() in COLOR_NAMES or name.lower().endswith(("_color", "_colour")) else "vec3"
     elif origin is list and typing.get_args(tp) and typing.get_args(tp)[0] == _VEC3:
         spec.kind = "vec3_list"
+    elif origin is list and typing.get_args(tp) and _is_plane_model(typing.get_args(tp)[0]):
+        spec.kind = "planes"
     return spec
 
 

@@ -68,6 +68,8 @@ class RenderResult:
         From the start of this render to the images being ready.
     superseded : int
         Requests dropped for newer ones since the previous result.
+    camera : Camera or None
+        The camera of the frame (the editor maps a plane drag through it).
     """
 
     serial: int
@@ -84,6 +86,7 @@ class RenderResult:
     node_seconds: dict[str, float] = field(default_factory=dict)
     seconds: float = 0.0
     superseded: int = 0
+    camera: Any = None
     submitted_at: float = 0.0
     finished_at: float = 0.0
 
@@ -386,6 +389,7 @@ class RenderThread:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", InkgraphWarning)
             self._render_outputs(runtime, executor, frame, renderable, result)
+        result.camera = executor.camera_for(frame)
         fresh: dict[str, list[str]] = {}
         for w in caught:
             m = _WARNING_RE.match(str(w.message)) if issubclass(w.category, InkgraphWarning) else None
