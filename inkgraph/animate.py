@@ -231,7 +231,9 @@ def animate(
     any renders (as a batch manifest's rows are).
 
     ``stereo``, ``eye_separation`` (mm) and ``max_tile`` override the graph's settings
-    of the same names for every frame.
+    of the same names for every frame.  ``workers``, ``scheduler`` and ``security`` are
+    :func:`~inkgraph.batch.run_jobs`'s; the frames go where ``output`` says (the
+    user's own path, so not confined as a manifest's outputs are).
 
     Returns
     -------

@@ -250,19 +250,21 @@ def _free_port() -> int:
 
 @pytest.fixture(scope="module")
 def dask_cluster(tmp_path_factory):
-    """`dask scheduler` and `dask worker` as separate processes, on 127.0.0.1 only."""
+    """`dask scheduler` and `dask worker` as separate processes, on 127.0.0.1 only (their
+    HTTP endpoints too: --no-dashboard alone leaves one on every interface)."""
     from dask.distributed import Client
 
     folder = tmp_path_factory.mktemp("cluster")
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
     logs = [open(folder / "scheduler.log", "w"), open(folder / "worker.log", "w")]
-    procs = [subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+    procs = [subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard",
+                              "--dashboard-address", "127.0.0.1:0"],
                               stdout=logs[0], stderr=subprocess.STDOUT, cwd=folder)]
     try:
         procs.append(subprocess.Popen(
             [sys.executable, "-m", "dask", "worker", address, "--host", "127.0.0.1", "--no-nanny", "--nthreads", "1",
-             "--no-dashboard", "--local-directory", str(folder / "scratch"), "--name", "loopback-worker"],
+             "--no-dashboard", "--dashboard-address", "127.0.0.1:0", "--local-directory", str(folder / "scratch"), "--name", "loopback-worker"],
             stdout=logs[1], stderr=subprocess.STDOUT, cwd=folder))
         client = Client(address, timeout=60)
         client.wait_for_workers(1, timeout=60)

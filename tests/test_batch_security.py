@@ -309,6 +309,20 @@ def test_outputs_that_leave_the_manifests_folder_are_refused(kind, tmp_path, mon
     assert jobs[1].output == str((folder / Path(output).expanduser()).resolve())
 
 
+def test_a_csv_manifests_outputs_are_confined_too(tmp_path):
+    graph = os.path.relpath(GRAPH, tmp_path)
+    (tmp_path / "jobs.csv").write_text(f"graph,output\n{graph},ok.png\n{graph},../up.png\n{graph},/tmp/abs.png\n")
+    code, out, err = cli("batch", tmp_path / "jobs.csv", "--workers", "1")
+    assert code == 2 and out == ""
+    m, hint = tmp_path / "jobs.csv", "(--allow-outside lets a manifest write anywhere)"
+    assert err.splitlines() == [
+        f"error: {m}: row 2 (line 3) (../up.png): output '../up.png' leads out of the manifest's folder '{tmp_path}' through '..' {hint}",
+        f"error: {m}: row 3 (line 4) (/tmp/abs.png): output '/tmp/abs.png' is an absolute path; a manifest's outputs stay in "
+        f"the manifest's folder '{tmp_path}' {hint}",
+    ]
+    assert files_under(tmp_path) == {"jobs.csv"}
+
+
 def test_out_dir_confines_outputs_instead_of_the_manifests_folder(tmp_path):
     manifest = write_manifest(tmp_path / "shared", [{"output": "figs/a.png"}, {"output": "b.png"}])
     out = tmp_path / "mine"
