@@ -310,17 +310,20 @@ def test_outputs_that_leave_the_manifests_folder_are_refused(kind, tmp_path, mon
 
 
 def test_a_csv_manifests_outputs_are_confined_too(tmp_path):
-    graph = os.path.relpath(GRAPH, tmp_path)
-    (tmp_path / "jobs.csv").write_text(f"graph,output\n{graph},ok.png\n{graph},../up.png\n{graph},/tmp/abs.png\n")
-    code, out, err = cli("batch", tmp_path / "jobs.csv", "--workers", "1")
+    folder, elsewhere = tmp_path / "shared", tmp_path / "elsewhere"
+    folder.mkdir()
+    graph = os.path.relpath(GRAPH, folder)
+    (folder / "jobs.csv").write_text(f"graph,output\n{graph},ok.png\n{graph},../elsewhere/up.png\n{graph},{elsewhere}/abs.png\n")
+    code, out, err = cli("batch", folder / "jobs.csv", "--workers", "1")
     assert code == 2 and out == ""
-    m, hint = tmp_path / "jobs.csv", "(--allow-outside lets a manifest write anywhere)"
+    m, hint = folder / "jobs.csv", "(--allow-outside lets a manifest write anywhere)"
     assert err.splitlines() == [
-        f"error: {m}: row 2 (line 3) (../up.png): output '../up.png' leads out of the manifest's folder '{tmp_path}' through '..' {hint}",
-        f"error: {m}: row 3 (line 4) (/tmp/abs.png): output '/tmp/abs.png' is an absolute path; a manifest's outputs stay in "
-        f"the manifest's folder '{tmp_path}' {hint}",
+        f"error: {m}: row 2 (line 3) (../elsewhere/up.png): output '../elsewhere/up.png' leads out of the manifest's folder "
+        f"'{folder}' through '..' {hint}",
+        f"error: {m}: row 3 (line 4) ({elsewhere}/abs.png): output '{elsewhere}/abs.png' is an absolute path; a manifest's outputs "
+        f"stay in the manifest's folder '{folder}' {hint}",
     ]
-    assert files_under(tmp_path) == {"jobs.csv"}
+    assert files_under(tmp_path) == {"shared", "shared/jobs.csv"}
 
 
 def test_out_dir_confines_outputs_instead_of_the_manifests_folder(tmp_path):
