@@ -440,9 +440,9 @@ class TextureData:
 class PlanesData:
     """Cutting planes in world RAS millimetres (paper §3.3).
 
-    A plane removes what lies on the positive side of its normal.  The plane masks
-    that planes give rise to label plane ``k``'s gray matter `gray_code` ``(k)`` and
-    every plane's white region `WHITE` (paper §3.4, Fig. 9(b)); 0 is no cut.
+    A plane removes what lies on the positive side of its normal.  How the cut faces
+    are labelled (white matter, a gray id per plane) is PlaneMask's business
+    (`inkgraph.nodes.plane_mask.gray_code`); the shaders take at most `MAX_PLANES`.
 
     Attributes
     ----------
@@ -451,13 +451,7 @@ class PlanesData:
     """
 
     planes: list
-    WHITE = 255
     MAX_PLANES = 6
-
-    @staticmethod
-    def gray_code(index: int) -> int:
-        """The 8-bit mask value of plane ``index``'s gray matter: 40, 72, 104..."""
-        return 40 + 32 * int(index)
 
     def equations(self) -> np.ndarray:
         """``(n, 4)`` float32 rows ``(nx, ny, nz, d)``: removed where ``dot(n, x) > d``."""

@@ -9,7 +9,17 @@ from pydantic import Field, field_validator
 from inkgraph.node import Input, Node, NodeParams, Output
 from inkgraph.ports import PlanesData, TextureData, VolumeData
 
-__all__ = ["PlaneMask"]
+__all__ = ["PlaneMask", "WHITE", "gray_code"]
+
+#: The mask's label of white matter, on any plane (paper §3.4, Fig. 9(b)); 0 is no cut.
+WHITE = 255
+
+
+def gray_code(index: int) -> int:
+    """The mask's label of plane ``index``'s gray matter: 40, 72, 104... (one per plane,
+    up to `PlanesData.MAX_PLANES`, all below `WHITE`), so later passes (Stipple) treat
+    planes apart."""
+    return 40 + 32 * int(index)
 
 
 class PlaneMask(Node):
@@ -21,7 +31,7 @@ class PlaneMask(Node):
     has cut it away and where no surface of the G-buffer lies in front of it; it is
     gray matter where the segmentation says so (a probability map at or above
     ``gray_threshold``, or a label volume with one of ``gray_labels``).  The ``mask``
-    holds `PlanesData.WHITE` for white regions and `PlanesData.gray_code` of the plane
+    holds `WHITE` for white regions and `gray_code` of the plane
     for its gray matter, so later passes treat planes apart (paper §3.4).  ``contour``
     optionally draws the line between gray and white matter (paper Fig. 2(a), (b))
     and the outline of each cut.
@@ -105,7 +115,7 @@ class PlaneMask(Node):
                     if not count:
                         continue
                     prog["u_plane"].value = k
-                    prog["u_gray_code"].value = PlanesData.gray_code(k) / 255.0
+                    prog["u_gray_code"].value = gray_code(k) / 255.0
                     vao.render(moderngl.TRIANGLES, vertices=count, first=first)
                 ctx.ctx.disable(moderngl.DEPTH_TEST)
         finally:

@@ -12,6 +12,8 @@ from inkgraph.errors import ParamError
 from inkgraph.node import Input, Node, NodeParams, Output
 from inkgraph.ports import Camera, PlanesData, TextureData
 
+from .plane_mask import gray_code
+
 from .wang_tiles import select_points, tile_set, tiling_salt
 
 __all__ = ["Stipple", "stipple_points"]
@@ -61,7 +63,7 @@ def stipple_points(camera: Camera, planes: PlanesData, tone: float, dot_size: fl
         m = radius + 1.0   # dots just outside the frame reach into it
         rect = ((-m - ax) / tile_px, (-m - ay) / tile_px, (w + m - ax) / tile_px, (h + m - ay) / tile_px)
         tau = ts.tau_for_density(density_px * tile_px * tile_px)
-        where = None if mask is None else _BlockCover(mask == PlanesData.gray_code(k), ax - mask_origin[0], ay - mask_origin[1], tile_px)
+        where = None if mask is None else _BlockCover(mask == gray_code(k), ax - mask_origin[0], ay - mask_origin[1], tile_px)
         pts, _ = select_points(ts, rect, tau, tiling_salt(seed, k), where)
         out.append(np.column_stack([ax + pts[:, 0] * tile_px, ay + pts[:, 1] * tile_px]))
     return out
@@ -170,7 +172,7 @@ class Stipple(Node):
                 i = 0
                 for k, a in enumerate(points):
                     data[i : i + len(a), :2] = a
-                    data[i : i + len(a), 2] = PlanesData.gray_code(k)
+                    data[i : i + len(a), 2] = gray_code(k)
                     i += len(a)
                 prog = ctx.program("stipple")
                 vbo = ctx.ctx.buffer(data.tobytes())

@@ -11,12 +11,13 @@ from scipy.ndimage import map_coordinates
 from inkgraph import testing
 from inkgraph.graphfile import graph_from_dict
 from inkgraph.nodes import Composite, CuttingPlanes, GBuffer, IsoExtract, PlaneMask
+from inkgraph.nodes.plane_mask import WHITE, gray_code
 from inkgraph.ports import PlanesData, VolumeData
 
 from conftest import ball_graph, sphere_volume
 
 SIZE = (128, 112)
-WHITE, GRAY0, GRAY1 = PlanesData.WHITE, PlanesData.gray_code(0), PlanesData.gray_code(1)
+GRAY0, GRAY1 = gray_code(0), gray_code(1)
 
 
 @pytest.fixture
@@ -72,7 +73,7 @@ def cpu_labels(camera, planes_data, t1, seg, threshold=50.0, gray_threshold=0.5)
         g = map_coordinates(seg.array, ijk.T, order=1, mode="nearest").reshape(h, w)
         ok &= inside & (v > threshold)
         best = np.where(ok, s, best)
-        label = np.where(ok, np.where(g >= gray_threshold, PlanesData.gray_code(k), WHITE), label).astype(np.uint8)
+        label = np.where(ok, np.where(g >= gray_threshold, gray_code(k), WHITE), label).astype(np.uint8)
     return label[::-1]                                # top row first, as read back
 
 

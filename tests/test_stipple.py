@@ -10,11 +10,12 @@ from scipy.spatial import cKDTree
 from inkgraph import ParamError, testing
 from inkgraph.nodes import CuttingPlanes, Stipple, wang_tiles
 from inkgraph.nodes.stipple import stipple_points
+from inkgraph.nodes.plane_mask import WHITE, gray_code
 from inkgraph.ports import PlanesData
 
 SIZE = (160, 160)
 BOUNDS = [np.array([[-60.0, -60, -60], [60, 60, 60]])]
-GRAY0, GRAY1 = PlanesData.gray_code(0), PlanesData.gray_code(1)
+GRAY0, GRAY1 = gray_code(0), gray_code(1)
 
 
 def planes(n=1) -> PlanesData:
@@ -45,7 +46,7 @@ def test_no_stipple_outside_its_planes_gray_matter(gl):
     yy, xx = np.mgrid[0:h, 0:w]
     r = np.hypot(xx - w / 2, yy - h / 2)
     mask = np.zeros((h, w), np.uint8)
-    mask[r < 70] = PlanesData.WHITE
+    mask[r < 70] = WHITE
     mask[(r < 70) & (xx < w / 2)] = GRAY0
     mask[(r < 70) & (xx >= w / 2) & (yy < h / 2)] = GRAY1
     ink, _ = render(mask=mask, n_planes=2)
