@@ -1,4 +1,4 @@
-"""The node reference, generated from the registry (``inkgraph nodes --markdown``)."""
+"""The node reference, generated from the node and port type registries (``inkgraph nodes --markdown``)."""
 from __future__ import annotations
 
 import json
@@ -34,6 +34,25 @@ def _range(prop: dict) -> str:
     return f"{lo_s}{'' if lo is None else lo} .. {'' if hi is None else hi}{hi_s}"
 
 
+def _port_types_markdown() -> list[str]:
+    """The port type registry as a table (built-in types and those plugins add)."""
+    from .porttypes import PORT_TYPES
+
+    out = ["## Port types", "", "| type | also fits inputs of | editor pin | to other processes | description |",
+           "| --- | --- | --- | --- | --- |"]
+    for name in PORT_TYPES:
+        t = PORT_TYPES[name]
+        parents = []
+        p = t.parent
+        while p is not None:
+            parents.append(p.name)
+            p = p.parent
+        pin = f"{t.pin_shape}, rgb{t.color}"
+        out.append(f"| {name} | {', '.join(parents)} | {pin} | {'yes' if t.crosses_processes else 'no'} | {t.description} |")
+    out.append("")
+    return out
+
+
 def nodes_markdown(entries: list[dict]) -> str:
     """Markdown for the entries ``inkgraph nodes --json`` prints."""
     out = [
@@ -51,6 +70,7 @@ def nodes_markdown(entries: list[dict]) -> str:
     for cat in sorted(by_cat):
         out.append(f"| {cat} | " + ", ".join(f"[{e['type']}](#{e['type'].lower()})" for e in by_cat[cat]) + " |")
     out.append("")
+    out += _port_types_markdown()
     for cat in sorted(by_cat):
         for e in by_cat[cat]:
             out.append(f"## {e['type']}")
