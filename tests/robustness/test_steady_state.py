@@ -28,17 +28,20 @@ def test_many_frames_hold_memory_and_gl_objects(write_graph, gl):
     g = inkgraph.load(write_graph(doc))
     live_before = gl.pool.live
     ex = Executor(g)
-    census = None
+    census, rss = None, {}
     for i in range(150):
         view = g.view.model_copy(update={"azimuth": i * 7.0, "zoom": 1.0 + (i % 5) * 0.2})
         ex.render_array(FrameRequest.make(g, view=view))
         if i == 29:
-            census, rss = ex.gl_objects(), _rss_mb()
+            census = ex.gl_objects()
+        if i in (29, 89, 149):
+            rss[i] = _rss_mb()
     assert ex.gl_objects() == census
-    # The allocator keeps some freed pages and the other tests' threads (and the
-    # session's runtime) allocate meanwhile, so a fixed 40 MB margin rather than a
-    # ratio: a leak of one 160x128 frame's buffers a frame would be 120 frames x 0.6 MB.
-    assert _rss_mb() < rss + 40
+    # A leak grows every window alike; the allocator's and the driver's one-off
+    # growth (pages kept after a free, the session's other threads) does not.  A leak
+    # of one 160x128 frame's buffers a frame would be 60 x 0.6 MB a window.
+    assert rss[149] - rss[89] < 15, rss
+    assert rss[149] < rss[29] + 40, rss
     ex.release()
     assert gl.pool.live == live_before      # everything it held went back to the pool
 
