@@ -10,6 +10,7 @@ from pydantic import Field
 from inkgraph.meshes import add_preview_lod, marching_cubes_world, mesh_to_gpu
 from inkgraph.node import Input, Node, NodeParams, Output
 from inkgraph.ports import MeshData, index_box_corners
+from inkgraph.value_scale import ValuesOrScaleParam, infer_scale, scale_field
 
 from .mc_tables import triangle_table
 
@@ -37,6 +38,10 @@ class IsoExtract(Node):
     the faster where it runs.  The result is cached until the threshold (or the
     volume) changes, as the paper caches its transform-feedback output.  A threshold
     outside the data gives an empty mesh and a warning.
+
+    The threshold is in the volume's own units (a T1's intensity) unless ``scale``
+    says it is a fraction of a map's full scale: with ``scale='auto'`` the surface of a
+    probability map at 0.5 is the same whether the file holds 0-1, percent or bytes.
     """
 
     category = "Geometry"
@@ -44,7 +49,8 @@ class IsoExtract(Node):
     outputs = {"mesh": Output("Mesh", "Triangles in world mm with outward normals (indexed from scikit-image, a soup from the compute shader).")}
 
     class Params(NodeParams):
-        threshold: float = Field(60.0, description="Iso-value: the surface separates values above from below.")
+        threshold: float = Field(60.0, description="Iso-value: the surface separates values above from below (in the volume's units, or a fraction of its full scale: see scale).")
+        scale: ValuesOrScaleParam = scale_field("values", "threshold", allow_values=True)
         smooth: float = Field(1.0, ge=0, le=10, description="Gaussian smoothing of the volume before extraction, in voxels (0 = none); removes voxel terraces.")
         step: int = Field(1, ge=1, le=8, description="Voxel step (2 = coarser, about 4x fewer triangles).")
         backend: Literal["auto", "gpu", "cpu"] = Field("auto", description="Compute shader, scikit-image, or whichever is faster here.")
@@ -56,26 +62,49 @@ class IsoExtract(Node):
             "Final renders draw the full surface.",
         )
 
+    def iso_value(self, volume, warn=None) -> float:
+        """The iso-value in ``volume``'s units: ``threshold``, or that fraction of its full scale."""
+        p = self.params
+        if p.scale == "values":
+            return p.threshold
+        found = infer_scale(volume, p.scale, param="scale")
+        if found.warning and warn is not None:
+            warn(f"volume {volume.source or '(in memory)'}: {found.warning}")
+        return found.of(p.threshold)
+
+    def notes(self, ctx, volume=None) -> list[str]:
+        """What ``scale`` made of the threshold, for `inkgraph validate`."""
+        p = self.params
+        if p.scale == "values" or volume is None:
+            return []
+        found = infer_scale(volume, p.scale, param="scale")
+        if found.warning:
+            ctx.warn(f"volume {volume.source or '(in memory)'}: {found.warning}")
+        return [f"volume {volume.source or '(in memory)'}: {found.why}: {found.describe()}; "
+                f"the iso-surface at {p.threshold:g} of it ({found.of(p.threshold):g})"]
+
     def run(self, ctx, volume):
         p = self.params
+        iso = self.iso_value(volume, ctx.warn)
         array = volume.smoothed(p.smooth).array
         affine = volume.affine
         if p.step > 1:
             array = np.ascontiguousarray(array[:: p.step, :: p.step, :: p.step])
             affine = affine @ np.diag([p.step, p.step, p.step, 1.0])
         lo, hi = float(array.min()), float(array.max())
-        if not (lo < p.threshold < hi):
-            ctx.warn(f"threshold {p.threshold} lies outside the volume's values ({lo:g} to {hi:g}); the surface is empty")
+        if not (lo < iso < hi):
+            what = f"threshold {p.threshold}" if p.scale == "values" else f"threshold {p.threshold} of the full scale ({iso:g})"
+            ctx.warn(f"{what} lies outside the volume's values ({lo:g} to {hi:g}); the surface is empty")
             return {"mesh": mesh_to_gpu(ctx, np.zeros((0, 3)), np.zeros((0, 3), np.int64), np.zeros((0, 3)), p.object_id, self.id)}
         use_gpu = p.backend == "gpu" or (p.backend == "auto" and prefers_gpu(ctx.gpu.renderer))
         if use_gpu:
-            mesh = self._gpu(ctx, array, affine)
+            mesh = self._gpu(ctx, array, affine, iso)
         else:
-            verts, faces, normals = marching_cubes_world(array, affine, p.threshold)
+            verts, faces, normals = marching_cubes_world(array, affine, iso)
             mesh = mesh_to_gpu(ctx, verts, faces, normals, p.object_id, self.id)
-        return {"mesh": add_preview_lod(ctx, mesh, array, affine, p.threshold, p.lod_triangles)}
+        return {"mesh": add_preview_lod(ctx, mesh, array, affine, iso, p.lod_triangles)}
 
-    def _gpu(self, ctx, array: np.ndarray, affine: np.ndarray) -> MeshData:
+    def _gpu(self, ctx, array: np.ndarray, affine: np.ndarray, iso: float) -> MeshData:
         p = self.params
         gl = ctx.ctx
         tex = gl.texture3d(array.shape, 1, np.asfortranarray(array, dtype="f4").tobytes(order="F"), dtype="f4")
@@ -87,7 +116,7 @@ class IsoExtract(Node):
             tex.use(0)
             prog["t_volume"].value = 0
             prog["u_cells"].value = tuple(int(c) for c in cells)
-            prog["u_iso"].value = p.threshold
+            prog["u_iso"].value = iso
             prog["u_affine"].write(np.ascontiguousarray(affine.T, "f4").tobytes())
             prog["u_normal_matrix"].write(np.ascontiguousarray(np.linalg.inv(affine[:3, :3]), "f4").tobytes())
             table.bind_to_storage_buffer(0)
@@ -108,6 +137,6 @@ class IsoExtract(Node):
             table.release()
             counter.release()
         # bounds from the voxels above the threshold (CPU-born data), one voxel of slack
-        idx = np.argwhere(array > p.threshold)
+        idx = np.argwhere(array > iso)
         world = index_box_corners(affine, idx.min(0) - 1, idx.max(0) + 1)
         return MeshData(out, n * 3, np.stack([world.min(0), world.max(0)]), p.object_id, self.id)

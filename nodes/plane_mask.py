@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import moderngl
 import numpy as np
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from inkgraph.node import Input, Node, NodeParams, Output
 from inkgraph.ports import PlanesData, TextureData, VolumeData
+from inkgraph.value_scale import ScaleParam, ValuesOrScaleParam, infer_scale, scale_field
 
 __all__ = ["PlaneMask", "WHITE", "gray_code"]
 
@@ -30,7 +31,10 @@ class PlaneMask(Node):
     exceeds ``threshold`` (inside the iso-surface, paper §3.3), where no other plane
     has cut it away and where no surface of the G-buffer lies in front of it; it is
     gray matter where the segmentation says so (a probability map at or above
-    ``gray_threshold``, or a label volume with one of ``gray_labels``).  The ``mask``
+    ``gray_threshold`` of its full scale, or a label volume with one of ``gray_labels``).
+    The full scale is inferred (``gray_scale='auto'``), so a probability map stored as
+    0-1, percent, or bytes 0-255 gives the same cut; `inkgraph validate` says what it
+    found.  The ``mask``
     holds `WHITE` for white regions and `gray_code` of the plane
     for its gray matter, so later passes treat planes apart (paper §3.4).  ``contour``
     optionally draws the line between gray and white matter (paper Fig. 2(a), (b))
@@ -51,9 +55,11 @@ class PlaneMask(Node):
     }
 
     class Params(NodeParams):
-        threshold: float = Field(60.0, description="Iso-value: the cut is kept where the volume exceeds it (as IsoExtract).")
+        threshold: float = Field(60.0, description="Iso-value: the cut is kept where the volume exceeds it (as IsoExtract; see scale).")
+        scale: ValuesOrScaleParam = scale_field("values", "threshold", allow_values=True)
         smooth: float = Field(0.0, ge=0, le=10, description="Gaussian smoothing of the volume in voxels before the test; set it as IsoExtract's smooth so the cut meets the surface.")
-        gray_threshold: float = Field(0.5, description="Segmentation value at and above which a point is gray matter (probability maps).")
+        gray_threshold: float = Field(0.5, ge=0, le=1, description="Fraction of the segmentation's full scale (gray_scale) at and above which a point is gray matter (probability, percent or byte maps).")
+        gray_scale: ScaleParam = scale_field("auto", "gray_threshold")
         gray_labels: list[int] = Field(default_factory=list, max_length=16, description="For a label volume: the labels that are gray matter (nearest voxel); empty = a probability map.")
         contour_width: float = Field(0.0, ge=0, le=20, description="Width of the gray/white contour line, output pixels; 0 = none.")
         outline_width: float = Field(0.0, ge=0, le=20, description="Width of the line around each cut face, output pixels; 0 = none.")
@@ -66,8 +72,61 @@ class PlaneMask(Node):
                     raise ValueError(f"label {label} is outside 0..16777216")
             return v
 
+        @model_validator(mode="after")
+        def _labels_or_scale(self):
+            if self.gray_labels and self.gray_scale != "auto":
+                raise ValueError(f"gray_scale {self.gray_scale!r} has no meaning with gray_labels {self.gray_labels} (a label volume); leave it 'auto'")
+            return self
+
+    def thresholds(self, volume, segmentation=None, warn=None) -> tuple[float, float]:
+        """``(iso-value, gray-matter value)`` in the units of ``volume`` and ``segmentation``."""
+        p = self.params
+        # a view-dependent node runs every frame: each guess is told once per node and volume
+        warned = self.__dict__.setdefault("_warned", set())
+
+        def tell(what, vol, found):
+            if found.warning and warn is not None and (id(vol), found.warning) not in warned:
+                warned.add((id(vol), found.warning))
+                warn(f"{what} {vol.source or '(in memory)'}: {found.warning}")
+
+        iso = p.threshold
+        if p.scale != "values":
+            found = infer_scale(volume, p.scale, param="scale")
+            iso = found.of(p.threshold)
+            tell("volume", volume, found)
+        gray = p.gray_threshold
+        if segmentation is not None and not p.gray_labels:
+            found = infer_scale(segmentation, p.gray_scale, param="gray_scale")
+            gray = found.of(p.gray_threshold)
+            tell("segmentation", segmentation, found)
+        return iso, gray
+
+    def notes(self, ctx, volume=None, segmentation=None, **_) -> list[str]:
+        """How the thresholds read the volumes, for `inkgraph validate`."""
+        p = self.params
+        lines = []
+        if volume is not None and p.scale != "values":
+            found = infer_scale(volume, p.scale, param="scale")
+            if found.warning:
+                ctx.warn(f"volume {volume.source or '(in memory)'}: {found.warning}")
+            lines.append(f"volume {volume.source or '(in memory)'}: {found.why}: {found.describe()}; "
+                         f"the cut where it exceeds {p.threshold:g} of it ({found.of(p.threshold):g})")
+        if segmentation is not None:
+            name = segmentation.source or "(in memory)"
+            if p.gray_labels:
+                lines.append(f"segmentation {name}: a label volume; gray matter where it holds label "
+                             + " or ".join(str(x) for x in p.gray_labels))
+            else:
+                found = infer_scale(segmentation, p.gray_scale, param="gray_scale")
+                if found.warning:
+                    ctx.warn(f"segmentation {name}: {found.warning}")
+                lines.append(f"segmentation {name}: {found.why}: {found.describe()}; "
+                             f"gray matter at and above {p.gray_threshold:g} of it ({found.of(p.gray_threshold):g})")
+        return lines
+
     def run(self, ctx, planes, volume, segmentation=None, gbuffer=None):
         p = self.params
+        iso, gray = self.thresholds(volume, segmentation, ctx.warn)
         cam = gbuffer.camera if gbuffer is not None else ctx.camera
         size = cam.size
         mask = ctx.texture(size, 1, "f1")
@@ -76,7 +135,7 @@ class PlaneMask(Node):
         prog = ctx.program("plane_mask")
         equations = np.zeros((PlanesData.MAX_PLANES, 4), "f4")
         equations[: len(planes)] = planes.equations()
-        polygons, ranges = _polygons(planes, vol, p.threshold)
+        polygons, ranges = _polygons(planes, vol, iso)
         # the cut faces lie within the planes' sections: the pixels they can cover
         region = cam.screen_region(polygons)
         vbo = ctx.ctx.buffer(polygons.tobytes() if len(polygons) else bytes(12))
@@ -91,7 +150,7 @@ class PlaneMask(Node):
                 prog["t_volume"].value = 0
                 prog["u_volume_from_world"].write(cam.gl(np.linalg.inv(vol.affine)))
                 prog["u_volume_shape"].value = tuple(float(x) for x in vol.array.shape[:3])
-                prog["u_threshold"].value = p.threshold
+                prog["u_threshold"].value = iso
                 # each sampler on its own unit even when unused: a sampler2D and a
                 # sampler3D on one unit make the draw an invalid operation
                 _set(prog, "t_segmentation", 1)
@@ -101,7 +160,7 @@ class PlaneMask(Node):
                     ctx.gpu.uploads.texture3d(segmentation).use(1)
                     _write(prog, "u_segmentation_from_world", cam.gl(np.linalg.inv(segmentation.affine)))
                     _set(prog, "u_segmentation_shape", tuple(float(x) for x in segmentation.array.shape[:3]))
-                    _set(prog, "u_gray_threshold", p.gray_threshold)
+                    _set(prog, "u_gray_threshold", gray)
                     labels = np.zeros(16, "f4")
                     labels[: len(p.gray_labels)] = p.gray_labels
                     _write(prog, "u_labels", labels.tobytes())
