@@ -34,6 +34,7 @@ import time
 from pathlib import Path
 
 from inkgraph.editor import EditorModel, RenderThread
+from inkgraph.editor.policy import wants_preview
 from inkgraph.executor import parse_size
 from inkgraph.resources import presets_root
 
@@ -56,9 +57,12 @@ def _stats(ms: list[float]) -> dict:
     }
 
 
-def _drag(model, rt, change, submit_kw: dict, seconds: float, preview: bool = False) -> dict:
+def _drag(model, rt, change, submit_kw: dict, seconds: float, preview: bool | None = None) -> dict:
     """Call ``change(x)`` (x from 0 to 1) at 60 Hz for ``seconds``, submitting each edit
-    without waiting; the previews shown and their latency from change to shown."""
+    without waiting; the previews shown and their latency from change to shown.
+
+    ``preview`` None: the level of detail the editor's request policy picks for the
+    gesture going on (previews for a view drag, full detail for a slider)."""
     shown, submitted, last = [], 0, 0
     t_start = time.perf_counter()
     t_end, next_event = t_start + seconds, t_start
@@ -66,7 +70,8 @@ def _drag(model, rt, change, submit_kw: dict, seconds: float, preview: bool = Fa
         now = time.perf_counter()
         if now >= next_event:
             change((now - t_start) / seconds)
-            last = rt.submit(model.graph, preview=preview, **submit_kw)
+            lod = wants_preview(model.gesture) if preview is None else preview
+            last = rt.submit(model.graph, preview=lod, **submit_kw)
             submitted += 1
             next_event += 1 / 60
         r = rt.poll()
@@ -123,8 +128,8 @@ def run(graph: Path, param: str | None, size: tuple[int, int], ssaa: int, steps:
         # coarser meshes, fewer streamlines); the same drag in full detail for comparison
         az = model.graph.view.azimuth
         orbit = {}
-        for preview in (True, False):
-            orbit["preview" if preview else "full"] = _drag(
+        for preview in (None, False):
+            orbit["full" if preview is False else "preview"] = _drag(
                 model, rt, lambda x: model.set_view(coalesce=True, azimuth=round(az + 90.0 * x, 2)), kw, drag_seconds, preview)
     finally:
         rt.close()

@@ -2,6 +2,7 @@
 tests/test_editor_e2e.py in a subprocess, with DISPLAY on a private Xvfb).
 
 usage: python editor_driver.py GRAPH OUT_DIR
+       python editor_driver.py --fig01 GRAPH OUT_DIR   (a 1920x1080 window: see main_hd)
 
 Opens GRAPH, drags HatchLayer 'hatch' spacing to 10 with its slider's callback,
 adds a HatchLayer from the palette, tries a refused link and makes a good one
@@ -223,5 +224,160 @@ def main(graph: str, out_dir: str) -> int:
     return 0
 
 
+def find_button(parent, label):
+    """The button labelled ``label`` among ``parent``'s descendants."""
+    for kids in dpg.get_item_children(parent).values():
+        for k in kids:
+            if dpg.get_item_type(k).endswith("mvButton") and dpg.get_item_label(k) == label:
+                return k
+            found = find_button(k, label)
+            if found is not None:
+                return found
+    return None
+
+
+def main_hd(graph: str, out_dir: str) -> int:
+    """fig01 in a 1920x1080 window: opened fitted, the fit key, plane widgets, the
+    status bar's confirmations and a Shift+drag of a plane on the figure."""
+    from inkgraph.editor import planes as pl
+
+    out = Path(out_dir)
+    app = EditorApp(graph, preview_size=(200, 190), preview_ssaa=1, recovery_root=out / "recovery", size=(1920, 1080))
+    report: dict = {}
+
+    def rects():
+        return {n: [int(c) for c in dpg.get_item_rect_min(t)] + [int(c) for c in dpg.get_item_rect_size(t)]
+                for n, t in app.canvas.nodes.items()}
+
+    try:
+        app.wait_for_preview(300)
+        for _ in range(3):
+            app.step()
+        report["canvas_rect"] = list(app.canvas_rect())
+        report["node_rects"] = rects()
+        report["dirty_after_open"] = app.model.dirty
+
+        # a slider change: the status bar names what re-ran and how long
+        fire(app.panels.widgets[("hatch", "spacing")][0], 9.0)
+        app.step()
+        app.wait_for_preview(120)
+        report["status_after_slider"] = app.messages[-1]
+
+        # the plane widgets, through their callbacks
+        rows = app.panels.widgets[("planes", "planes")][0]
+        steps = {}
+        fire(rows[0]["offset"], -10.0)
+        app.step()
+        steps["offset"] = app.model.param_value("planes", "planes")
+        fire(app.panels.widgets[("planes", "planes")][0][1]["flip"])
+        app.step()
+        steps["flip"] = app.model.param_value("planes", "planes")
+        app.model.end_gesture()
+        fire(find_button(app.panels._groups[("planes", "planes")], "+ plane"))
+        app.step()
+        steps["add"] = app.model.param_value("planes", "planes")
+        steps["rows_after_add"] = len(app.panels.widgets[("planes", "planes")][0])
+        fire(app.panels.widgets[("planes", "planes")][0][2]["remove"])
+        app.step()
+        steps["remove"] = app.model.param_value("planes", "planes")
+        steps["rows_after_remove"] = len(app.panels.widgets[("planes", "planes")][0])
+        report["plane_steps"] = steps
+        app.wait_for_preview(120)
+        report["status_after_planes"] = app.messages[-1]
+        call(dpg.get_item_callback("ig_save_dialog"), "ig_save_dialog", {"file_path_name": str(out / "fig01_saved.json")})
+        app.step()
+
+        try:
+            from inkgraph.editor.xinput import XPointer
+
+            pointer = XPointer()
+        except Exception as e:
+            report["pointer"] = f"unavailable: {e}"
+            return 0
+        vx, vy = dpg.get_viewport_pos()
+
+        # Shift+drag on the figure, along the picked plane's normal as drawn on screen
+        fire(app.panels.widgets[("planes", "planes")][0][0]["pick"])
+        app.step()
+        result = app.last_result
+        cam = result.camera
+        plane = app.model.param_value("planes", "planes")[0]
+        n = np.asarray(plane["normal"], float) / np.linalg.norm(plane["normal"])
+        p0 = cam.center - ((cam.center - np.asarray(plane["point"], float)) @ n) * n
+
+        def project(p):
+            c = cam.proj @ cam.view @ np.append(p, 1.0)
+            return np.array([(c[0] / c[3] + 1) / 2 * 200, (1 - c[1] / c[3]) / 2 * 190])
+
+        along = project(p0 + n) - project(p0)
+        along /= np.linalg.norm(along)
+        drag_px = (along * 24).round().tolist()
+        (ix, iy), (iw, ih) = dpg.get_item_rect_min("ig_fig_img"), dpg.get_item_rect_size("ig_fig_img")
+        x0, y0 = vx + ix + iw / 2, vy + iy + ih / 2
+        undo_before = len(app.model._undo)
+        pointer.move(x0, y0)
+        app.step()
+        pointer.key("Shift_L", True)
+        for _ in range(3):
+            app.step()
+        pointer.button(1, True)
+        app.step()
+        for i in (1, 2, 3):
+            pointer.move(x0 + drag_px[0] * i / 3, y0 + drag_px[1] * i / 3)
+            for _ in range(2):
+                app.step()
+        lod_during = app.preview.policy.asked.preview if app.preview.policy.asked else None
+        pointer.button(1, False)
+        pointer.key("Shift_L", False)
+        for _ in range(5):
+            app.step()
+        app.wait_for_preview(120)
+        after = app.model.param_value("planes", "planes")[0]
+        expected_mm = pl.drag_to_mm(cam.view, cam.proj, (200, 190), plane, tuple(drag_px), center=cam.center)
+        report["plane_drag"] = {"before": plane, "after": after, "drag_px": drag_px, "expected_mm": expected_mm,
+                                "expected": pl.move_along_normal(plane, round(expected_mm, 1)),
+                                "undo_steps": len(app.model._undo) - undo_before, "undo_label": app.model.undo_label,
+                                "lod_during": lod_during, "settled_preview": app.last_result is not None and
+                                app.preview.policy.asked.preview, "status": app.messages[-1]}
+
+        # pan the canvas away with a middle drag, then F brings every node back
+        cx, cy, cw, ch = app.canvas_rect()
+        sx, sy = vx + cx + cw * 0.5, vy + cy + 12
+        pointer.move(sx, sy)
+        app.step()
+        pointer.button(2, True)
+        app.step()
+        for i in range(1, 11):
+            pointer.move(sx - 60 * i, sy + 20 * i)
+            app.step()
+        pointer.button(2, False)
+        for _ in range(3):
+            app.step()
+        report["rects_panned"] = rects()
+        pointer.move(vx + cx + cw / 2, vy + cy + ch / 2)
+        app.step()
+        seen = len(app.messages)
+        pointer.key("f", True)
+        app.step()
+        pointer.key("f", False)
+        for _ in range(30):
+            app.step()
+            if len(app.messages) > seen:
+                break
+        for _ in range(2):
+            app.step()
+        report["rects_after_fit_key"] = rects()
+        report["fit_message"] = app.messages[-1]
+        report["dirty_after_fit"] = app.model.undo_label
+        pointer.close()
+    finally:
+        report.setdefault("messages", app.messages)
+        (out / "report_hd.json").write_text(json.dumps(report, indent=2))
+        app.close()
+    return 0
+
+
 if __name__ == "__main__":
+    if sys.argv[1] == "--fig01":
+        sys.exit(main_hd(sys.argv[2], sys.argv[3]))
     sys.exit(main(sys.argv[1], sys.argv[2]))

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import select
 import shutil
 import subprocess
@@ -22,14 +23,13 @@ HERE = Path(__file__).resolve().parent
 pytest.importorskip("dearpygui")
 
 
-@pytest.fixture(scope="module")
-def display():
+def _xvfb(screen: str):
     """A private X display (Xvfb picks a free number); DISPLAY is set only for the subprocess."""
     exe = shutil.which("Xvfb")
     if exe is None:
         pytest.skip("Xvfb is not installed (scripts/install.sh installs it)")
     r, w = os.pipe()
-    proc = subprocess.Popen([exe, "-displayfd", str(w), "-screen", "0", "1600x960x24", "-nolisten", "tcp"],
+    proc = subprocess.Popen([exe, "-displayfd", str(w), "-screen", "0", screen, "-nolisten", "tcp"],
                             pass_fds=(w,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     os.close(w)
     try:
@@ -41,6 +41,11 @@ def display():
         os.close(r)
         proc.terminate()
         proc.wait(10)
+
+
+@pytest.fixture(scope="module")
+def display():
+    yield from _xvfb("1600x960x24")
 
 
 @pytest.fixture(scope="module")
@@ -183,3 +188,95 @@ def test_real_pointer_orbits_zooms_and_drags_a_slider(session):
     assert report["pointer_link"] == {"undo_label": "Link ssao.ao -> hatch_layer.ao", "linked": True, "shown": 8}
     # and typed keys: Ctrl+Z takes that link away, Ctrl+Y brings it back
     assert report["keys"] == {"undone": True, "redone": True, "links_shown": 8}
+
+
+# ------------------------------------------------------- fig01 in a 1920x1080 window
+@pytest.fixture(scope="module")
+def session_hd(tmp_path_factory):
+    """fig01 in a normal screen: opened, its planes edited through their widgets, a
+    plane dragged on the figure with Shift, the canvas panned away and F pressed."""
+    gen = _xvfb("1920x1080x24")
+    display = next(gen)
+    try:
+        out = tmp_path_factory.mktemp("editor_hd")
+        env = {**os.environ, "DISPLAY": display, "XDG_STATE_HOME": str(out / "state")}
+        p = subprocess.run([sys.executable, str(HERE / "editor_driver.py"), "--fig01", str(presets_root() / "fig01_in_situ.json"),
+                            str(out)], capture_output=True, text=True, env=env, cwd=out, timeout=400)
+        assert p.returncode == 0, p.stdout + p.stderr
+        yield out, json.loads((out / "report_hd.json").read_text())
+    finally:
+        gen.close()
+
+
+def _overlapping(rects):
+    return [(a, b) for a, (xa, ya, wa, ha) in rects.items() for b, (xb, yb, wb, hb) in rects.items()
+            if a < b and xa < xb + wb and xb < xa + wa and ya < yb + hb and yb < ya + ha]
+
+
+def _outside(rects, canvas):
+    cx, cy, cw, ch = canvas
+    return sorted(n for n, (x, y, w, h) in rects.items() if not (x >= cx and y >= cy and x + w <= cx + cw and y + h <= cy + ch))
+
+
+def test_fig01_opens_fitted_to_the_canvas_at_1920x1080(session_hd):
+    _, report = session_hd
+    assert len(report["node_rects"]) == 13
+    assert _outside(report["node_rects"], report["canvas_rect"]) == []  # HatchLayer and Composite were cut off
+    assert _overlapping(report["node_rects"]) == []
+    assert report["dirty_after_open"] is False  # fitting does not change the graph
+
+
+def test_the_fit_key_brings_a_panned_graph_back(session_hd):
+    _, report = session_hd
+    if str(report.get("pointer", "")).startswith("unavailable"):
+        pytest.skip(report["pointer"])
+    assert len(_outside(report["rects_panned"], report["canvas_rect"])) >= 4
+    assert _outside(report["rects_after_fit_key"], report["canvas_rect"]) == []
+    # at scale 1 across; drawn a little taller, as PlaneMask overlaps Halo at the preset's own positions
+    assert re.fullmatch(r"fitted 13 nodes to the canvas \(scale 1\.00( x 1\.\d\d)?\)", report["fit_message"][1])
+    assert report["dirty_after_fit"] == "Set planes.planes"  # no move was recorded
+
+
+def test_plane_widgets_edit_the_graphs_planes(session_hd):
+    out, report = session_hd
+    steps = report["plane_steps"]
+    sag, axial = {"point": [-10.0, 0.0, 0.0], "normal": [-1.0, 0.0, 0.0]}, {"point": [0.0, 0.0, 48.0], "normal": [0.0, 0.0, 1.0]}
+    assert steps["offset"] == [sag, axial]  # x = -22 mm typed as -10
+    flipped = {"point": [0.0, 0.0, 48.0], "normal": [0.0, 0.0, -1.0]}
+    assert steps["flip"] == [sag, flipped]
+    added = steps["add"][2]
+    assert steps["add"][:2] == [sag, flipped] and added["normal"] == [0.0, 1.0, 0.0]  # the free axis, y
+    assert steps["rows_after_add"] == 3
+    assert steps["remove"] == [sag, flipped] and steps["rows_after_remove"] == 2
+    saved = json.loads((out / "fig01_saved.json").read_text())
+    assert next(n for n in saved["nodes"] if n["id"] == "planes")["params"]["planes"] == [sag, flipped]
+
+
+_MS = r"(\d+|<1) ms"
+
+
+def test_the_status_bar_names_what_reran_and_how_long(session_hd):
+    _, report = session_hd
+    level, text = report["status_after_slider"]
+    assert level == "info" and re.fullmatch(rf"Set hatch\.spacing = 9\.0: re-ran hatch {_MS}, composite {_MS}; frame \d+ ms", text), text
+    level, text = report["status_after_planes"]
+    m = re.fullmatch(rf"Set planes\.planes: re-ran (.*); frame \d+ ms", text)
+    assert m, text
+    ran = [part.rsplit(" ", 2)[0] for part in m.group(1).split(", ")]
+    # what the planes feed, in graph order (a node whose inputs came back to a state it
+    # still holds, after a superseded frame, is rightly taken from its cache)
+    assert ran[0] == "planes" and len(ran) >= 2
+    assert set(ran) <= {"planes", "gbuffer", "ssao", "hatch", "cut", "stipple", "halo", "composite"}, ran
+
+
+def test_shift_drag_on_the_figure_moves_the_plane_along_its_normal(session_hd):
+    _, report = session_hd
+    if str(report.get("pointer", "")).startswith("unavailable"):
+        pytest.skip(report["pointer"])
+    d = report["plane_drag"]
+    assert d["before"] == {"point": [-10.0, 0.0, 0.0], "normal": [-1.0, 0.0, 0.0]}
+    assert d["expected_mm"] > 5  # dragged the way the normal points on screen: towards the cut side
+    assert d["after"] == d["expected"]  # moved by the drag's mm along the normal, nothing else
+    assert (d["undo_steps"], d["undo_label"]) == (1, "Set planes.planes")  # one drag, one undo step
+    assert d["lod_during"] is True and d["settled_preview"] is False  # levels of detail while dragging only
+    assert d["status"][1].startswith("Set planes.planes: re-ran planes")

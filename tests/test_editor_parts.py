@@ -122,6 +122,30 @@ def test_fig01_fits_the_canvas_of_a_1920x1080_window():
         assert inside(r, canvas), (nid, r)
 
 
+def overlapping(rects):
+    out = []
+    for a, (xa, ya, wa, ha) in rects.items():
+        for b, (xb, yb, wb, hb) in rects.items():
+            if a < b and xa < xb + wb and xb < xa + wa and ya < yb + hb and yb < ya + ha:
+                out.append((a, b))
+    return out
+
+
+def test_nodes_that_overlap_in_the_file_are_drawn_apart():
+    rects = fig01_rects()
+    assert overlapping(rects) == [("cut", "halo")]  # PlaneMask grew taller than the preset's spacing
+    t = fit_transform(rects, (1310, 1020))
+    s = shown(t, rects)
+    assert t.scale == 1.0 and t.sy > 1.0
+    assert overlapping(s) == [] and s["halo"][1] - (s["cut"][1] + s["cut"][3]) >= PIN_GAP - 1
+    assert all(inside(r, (1310, 1020)) for r in s.values())
+    for x, y, _, _ in rects.values():
+        assert t.to_graph(t.to_view((x, y))) == [x, y]
+    # with less height the parting is only what the canvas allows: still every node inside
+    short = fit_transform(rects, (1310, 820))
+    assert 1.0 < short.sy < t.sy and all(inside(r, (1310, 820)) for r in shown(short, rects).values())
+
+
 def test_a_graph_too_wide_is_drawn_closer_but_keeps_room_for_pins():
     row = {f"n{i}": (40 + 240 * i, 60 + (i % 2) * 30, 180, 150) for i in range(6)}  # 60 px apart
     t = fit_transform(row, (1000, 600))

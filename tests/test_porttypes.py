@@ -71,7 +71,15 @@ class UseContour(Node):
         pass
 
 
-def test_a_module_entry_point_adds_its_port_type_before_its_nodes():
+@pytest.fixture
+def contour_type():
+    """Leaves the process-wide registry as it found it (the docs list what it holds)."""
+    yield CONTOUR
+    PORT_TYPES._types.pop("Contour", None)
+    PORT_TYPES._origin.pop("Contour", None)
+
+
+def test_a_module_entry_point_adds_its_port_type_before_its_nodes(contour_type):
     plugin = types.ModuleType("contour_plugin")
     # nodes listed before the type: the type is still registered first
     plugin.__all__ = ["MakeContour", "UseContour", "CONTOUR"]

@@ -214,8 +214,8 @@ class EditorApp:
                 dpg.add_text(f"{mark}  {name}", color=rgb)
             dpg.add_text("hollow pin: takes several links", color=INFO_GRAY, wrap=PALETTE_W - 16)
             dpg.add_spacer(height=6)
-            dpg.add_text("Right-click the canvas to add a\nnode there; drag from a pin to\nlink; Ctrl+click a link to cut it;\nF fits the graph to the canvas.",
-                         color=INFO_GRAY)
+            dpg.add_text("Right-click the canvas to add a node there; drag from a pin to link; Ctrl+click a link to "
+                         "cut it; F fits the graph to the canvas.", color=INFO_GRAY, wrap=PALETTE_W - 16)
 
     def _build_add_popup(self) -> None:
         with dpg.window(tag="ig_add_popup", popup=True, show=False, no_title_bar=True, min_size=(220, 60)):
@@ -256,7 +256,9 @@ class EditorApp:
     def fit(self) -> None:
         """Fit the graph to the visible canvas."""
         self.canvas.fit()
-        self.status(f"fitted {len(self.canvas.nodes)} nodes to the canvas (scale {self.canvas.transform.scale:.2f})")
+        t = self.canvas.transform
+        scale = f"{t.scale:.2f}" if t.yscale is None else f"{t.scale:.2f} x {t.sy:.2f}"
+        self.status(f"fitted {len(self.canvas.nodes)} nodes to the canvas (scale {scale})")
 
     def add_node(self, type_name: str, pos: list[int] | None = None) -> str | None:
         """Add a node (at ``pos`` in graph coordinates, or in the middle of the view)."""

@@ -308,7 +308,7 @@ class CanvasView:
         t = fit_transform(rects, (cw, ch), FIT_MARGIN)
         # fit_transform places the graph from the canvas's corner; the grid's origin
         # is where the user panned it
-        self.transform = CanvasTransform(t.scale, (t.offset[0] + cx - origin[0], t.offset[1] + cy - origin[1]))
+        self.transform = CanvasTransform(t.scale, (t.offset[0] + cx - origin[0], t.offset[1] + cy - origin[1]), t.yscale)
         for nid, (x, y, _, _) in rects.items():
             shown = self.transform.to_view((x, y))
             dpg.set_item_pos(self.nodes[nid], shown)

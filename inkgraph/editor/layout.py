@@ -26,16 +26,22 @@ PIN_GAP = 16.0
 
 @dataclass(frozen=True)
 class CanvasTransform:
-    """Graph position to canvas grid position: ``scale * pos + offset``."""
+    """Graph position to canvas grid position: ``(scale * x, yscale * y) + offset``
+    (``yscale`` None: the same as ``scale``)."""
 
     scale: float = 1.0
     offset: tuple[float, float] = (0.0, 0.0)
+    yscale: float | None = None
+
+    @property
+    def sy(self) -> float:
+        return self.scale if self.yscale is None else self.yscale
 
     def to_view(self, pos: Sequence[float]) -> list[int]:
-        return [int(round(self.scale * float(pos[0]) + self.offset[0])), int(round(self.scale * float(pos[1]) + self.offset[1]))]
+        return [int(round(self.scale * float(pos[0]) + self.offset[0])), int(round(self.sy * float(pos[1]) + self.offset[1]))]
 
     def to_graph(self, pos: Sequence[float]) -> list[int]:
-        return [int(round((float(pos[0]) - self.offset[0]) / self.scale)), int(round((float(pos[1]) - self.offset[1]) / self.scale))]
+        return [int(round((float(pos[0]) - self.offset[0]) / self.scale)), int(round((float(pos[1]) - self.offset[1]) / self.sy))]
 
 
 def _extent(xs: list[float], ws: list[float], s: float) -> float:
@@ -79,7 +85,9 @@ def fit_transform(rects: dict[str, tuple[float, float, float, float]], canvas: t
         below the scale at which nodes come closer than `PIN_GAP`, nor `MIN_SCALE`), the graph
         centred in the canvas along an axis where it is smaller (the margins
         shrinking where it fits only without them), its top-left corner at the
-        margin along one where it does not fit.
+        margin along one where it does not fit.  Nodes that overlap at their own
+        positions are drawn apart vertically (``yscale`` above the scale) as far as
+        the canvas's height allows.
     """
     if not rects:
         return CanvasTransform()
@@ -98,11 +106,40 @@ def fit_transform(rects: dict[str, tuple[float, float, float, float]], canvas: t
                 hi = mid
         s = lo
     s = min(1.0, max(s, _least_scale_keeping_gaps(r, PIN_GAP), MIN_SCALE))
-    ext_w, ext_h = _extent(xs, ws, s), _extent(ys, hs, s)
-    x0, y0 = min(s * x for x in xs), min(s * y for y in ys)
+    # nodes that overlap at their own positions (one grew taller since the file was
+    # laid out) are drawn apart vertically, as far as the canvas's height allows
+    sy = s
+    spread = _spread_to_separate(r, s, PIN_GAP)
+    if spread > s:
+        lo, hi = s, spread
+        if _extent(ys, hs, hi) <= room_h:
+            sy = hi
+        else:
+            for _ in range(40):
+                mid = (lo + hi) / 2
+                lo, hi = (mid, hi) if _extent(ys, hs, mid) <= room_h else (lo, mid)
+            sy = lo
+    ext_w, ext_h = _extent(xs, ws, s), _extent(ys, hs, sy)
+    x0, y0 = min(s * x for x in xs), min(sy * y for y in ys)
     # centred; when it fits only without the margins, the margins shrink; when it does
     # not fit at all, its top-left corner stays in view
     free_w, free_h = canvas[0] - ext_w, canvas[1] - ext_h
     ox = (free_w / 2 if free_w >= 0 else margin) - x0
     oy = (free_h / 2 if free_h >= 0 else margin) - y0
-    return CanvasTransform(s, (ox, oy))
+    return CanvasTransform(s, (ox, oy), None if sy == s else sy)
+
+
+def _spread_to_separate(rects: list[tuple[float, float, float, float]], sx: float, gap: float) -> float:
+    """The vertical scale that parts every pair of nodes that overlap when drawn at
+    horizontal scale ``sx``, one above the other with ``gap`` between them."""
+    need = 0.0
+    for i, (xi, yi, wi, hi) in enumerate(rects):
+        for xj, yj, wj, hj in rects[i + 1:]:
+            dx, dy = sx * (xj - xi), yj - yi
+            apart_x = dx >= wi if dx > 0 else -dx >= wj
+            if apart_x or not dy:
+                continue
+            top_h = hi if dy > 0 else hj
+            if abs(dy) < top_h + gap:
+                need = max(need, (top_h + gap) / abs(dy))
+    return need

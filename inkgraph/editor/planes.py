@@ -97,13 +97,13 @@ def move_along_normal(plane: dict, mm: float) -> dict:
 
 
 def new_plane(planes: list[dict], center: Sequence[float] = (0.0, 0.0, 0.0)) -> dict:
-    """A plane to add: through ``center``, perpendicular to the first world axis no
+    """A plane to add: through ``center`` (to 0.1 mm), perpendicular to the first world axis no
     plane uses yet (x, then y, then z), cutting its positive side."""
     used = {plane_axis(p)[0] for p in planes}
     axis = next((a for a in AXES if a not in used), "x")
     normal = [0.0, 0.0, 0.0]
     normal[AXES.index(axis)] = 1.0
-    return {"point": _clean(center), "normal": normal}
+    return {"point": _clean(np.round(np.asarray(center, float), 1)), "normal": normal}
 
 
 def describe(plane: dict) -> str:

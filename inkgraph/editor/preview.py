@@ -65,7 +65,7 @@ class PreviewPanel:
             dpg.add_text("", tag="ig_fig_info", color=INFO_GRAY, wrap=RIGHT_W - 16)
             with dpg.group(horizontal=True):
                 for key, lo, hi, speed in (("azimuth", -3600, 3600, 0.5), ("elevation", -90, 90, 0.5), ("zoom", 0.05, 1000, 0.01)):
-                    dpg.add_drag_float(tag=f"ig_view_{key}", label=key[:4], width=82, min_value=lo, max_value=hi, speed=speed,
+                    dpg.add_drag_float(tag=f"ig_view_{key}", label=key[:4], width=72, min_value=lo, max_value=hi, speed=speed,
                                        format="%.2f" if key == "zoom" else "%.1f", user_data=key, callback=self._on_view_field)
                 dpg.add_button(label="Reset", callback=lambda: self.reset_view())
             dpg.add_text("drag the figure to orbit, wheel to zoom,\nShift+drag to move a cutting plane", tag="ig_fig_hint",
