@@ -224,6 +224,8 @@ def animate(
     stereo: str | None = None,
     eye_separation: float | None = None,
     max_tile: int | None = None,
+    dashboard: bool = False,
+    started: float | None = None,
 ) -> BatchReport:
     """Render an animation of ``graph`` to ``output`` (``.gif``, ``.mp4`` or ``DIR/``).
 
@@ -235,12 +237,19 @@ def animate(
     :func:`~inkgraph.batch.run_jobs`'s; the frames go where ``output`` says (the
     user's own path, so not confined as a manifest's outputs are).
 
+    ``dashboard`` and ``started`` (``time.perf_counter()`` at the command's start;
+    default: this call's) are `run_jobs`'s too; the summary's time runs until the
+    video is written.
+
     Returns
     -------
     BatchReport
         Of the frames; the video is written only when all of them rendered.
     """
     import sys
+    import time
+
+    started = time.perf_counter() if started is None else started
 
     from .graphfile import load_graph, resolve_graph_path
     from .manifest import _overrides
@@ -285,7 +294,8 @@ def animate(
         check_writable(target.path)
     target.frames_dir.mkdir(parents=True, exist_ok=True)
     log = str(target.frames_dir / "animate.log")
-    report = run_jobs(jobs, workers=workers, scheduler=scheduler, security=security, force=force, log=log, quiet=quiet, title=f"animation of {graph}", stdout=stdout, stderr=stderr)
+    report = run_jobs(jobs, workers=workers, scheduler=scheduler, security=security, force=force, log=log, quiet=quiet, title=f"animation of {graph}", stdout=stdout, stderr=stderr,
+                      dashboard=dashboard, started=started)
     out = stdout or sys.stdout
     if report.exit_status != 0:
         if not quiet:
@@ -298,6 +308,9 @@ def animate(
         (write_gif if target.kind == ".gif" else write_mp4)(target.path, images, fps)
         shutil.rmtree(target.frames_dir, ignore_errors=True)
         report.log = None  # went with the frames folder
+        if report.where:
+            report.finish_what = "closing the cluster and writing the video"
+        report.finish()  # the summary counts the video's writing too
         if not quiet:
             h, w = images[0].shape[:2]
             print(f"{report.summary()}\nwrote {output} ({frames} frames, {w}x{h}, {fps:g} fps)", file=out)

@@ -317,7 +317,8 @@ def _connect_error(scheduler: str, e: Exception) -> ParamError:
 
 
 @contextmanager
-def _open_client(workers: int | None, scheduler: str | None, n_jobs: int, security=None) -> Iterator[tuple[object, str]]:
+def _open_client(workers: int | None, scheduler: str | None, n_jobs: int, security=None, dashboard: bool = False,
+                 status=lambda line: None) -> Iterator[tuple[object, str]]:
     import dask
     from dask.distributed import Client, LocalCluster
 
@@ -349,13 +350,20 @@ def _open_client(workers: int | None, scheduler: str | None, n_jobs: int, securi
     if not gpu_devices() and "LP_NUM_THREADS" not in os.environ:
         # llvmpipe starts a thread per core in every process; share the cores out
         env["LP_NUM_THREADS"] = str(max(1, (os.cpu_count() or 1) // n))
-    with dask.config.set({"distributed.worker.multiprocessing-method": "spawn"}):
+    status(f"starting a local cluster of {n} worker{'s' * (n != 1)}...")
+    with dask.config.set({"distributed.worker.multiprocessing-method": "spawn"}), warnings.catch_warnings():
+        # With the dashboard off, the scheduler still serves /health on an HTTP port:
+        # 8787 by default, and when that is taken (another cluster, a notebook's) Dask
+        # warns "Port 8787 is already in use".  Any free port does for that.  With the
+        # dashboard on, Dask takes the next free port itself and we print where.
+        warnings.filterwarnings("ignore", message="Port 8787 is already in use", category=UserWarning)
         cluster = LocalCluster(
             n_workers=n,
             threads_per_worker=1,
             processes=True,
             host="127.0.0.1",
-            dashboard_address=None,
+            dashboard_address="127.0.0.1:8787" if dashboard else None,
+            scheduler_kwargs=None if dashboard else {"dashboard_address": "127.0.0.1:0"},
             silence_logs=logging.ERROR,
             env=env,
         )
@@ -379,11 +387,17 @@ def _assign_devices(client) -> dict[str, str]:
 
 @dataclass
 class BatchReport:
-    """The outcome of a batch: one :class:`JobResult` per job, and timing.
+    """The outcome of a batch: one :class:`JobResult` per job, and where the time went.
 
-    ``seconds`` is the whole run; ``startup_seconds`` the part spent starting or
-    reaching the cluster; ``render_seconds`` from submitting the jobs to the last
-    result.
+    ``seconds`` is the wall time from ``started`` (the process's start when run as
+    ``inkgraph batch`` or ``inkgraph animate``, else the call's) until `finish`, in
+    parts that add up to it: ``prepare_seconds`` (loading Python and inkgraph,
+    reading and checking every job, looking for outputs that are up to date),
+    ``startup_seconds`` (starting or reaching the cluster), ``render_seconds`` (from
+    submitting the jobs to the last result) and the rest (closing the cluster, and
+    for a video writing it).  The first result came ``first_seconds`` after
+    submitting: that holds each worker's start on its first job (its GL context,
+    reading the data, the view-independent nodes such as the iso-surface).
     """
 
     jobs: list[Job]
@@ -394,9 +408,19 @@ class BatchReport:
     where: str = ""
     devices: dict[str, str] = field(default_factory=dict)
     log: str | None = None
+    started: float = field(default_factory=time.perf_counter)  # time.perf_counter() at the command's start
+    prepare_seconds: float = 0.0
+    first_seconds: float = 0.0
+    startup_what: str = "starting the cluster"
+    finish_what: str = "closing the cluster"
+    dashboard: str | None = None
 
     def count(self, status: str) -> int:
         return sum(1 for r in self.results.values() if r.status == status)
+
+    def finish(self) -> None:
+        """Set ``seconds`` to the wall time from ``started`` until now."""
+        self.seconds = time.perf_counter() - self.started
 
     @property
     def exit_status(self) -> int:
@@ -412,23 +436,37 @@ class BatchReport:
         return self.count("ok") / self.render_seconds if self.render_seconds > 0 else 0.0
 
     def summary(self) -> str:
+        """The line the commands end with: the counts, the wall time from the command's
+        start, and (when a cluster ran) where that time went."""
         done = self.count("ok")
-        rate = f" ({self.startup_seconds:.1f} s to start; {self.jobs_per_second:.2f} jobs/s after)" if done else ""
         where = f" on {self.where}" if self.where else ""
         parts = [f"{done} rendered", f"{self.count('skipped')} skipped (up to date)", f"{self.count('failed')} failed"]
         if self.count("crashed"):
             parts.append(f"{self.count('crashed')} crashed")
-        text = f"{len(self.jobs)} jobs: {', '.join(parts)} in {self.seconds:.1f} s{where}{rate}"
+        text = f"{len(self.jobs)} jobs: {', '.join(parts)} in {self.seconds:.1f} s{where}"
+        if self.where:
+            rendering = f"{self.render_seconds:.1f} s rendering"
+            if done:
+                later = self.render_seconds - self.first_seconds
+                rate = f", then {(done - 1) / later:.2f} jobs/s" if done > 1 and later > 0 else ""
+                rendering += f" (the first job after {self.first_seconds:.1f} s{rate})"
+            split = [f"{self.prepare_seconds:.1f} s loading and checking", f"{self.startup_seconds:.1f} s {self.startup_what}", rendering]
+            rest = self.seconds - self.prepare_seconds - self.startup_seconds - self.render_seconds
+            if rest >= 0.05:
+                split.append(f"{rest:.1f} s {self.finish_what}")
+            text += ": " + ", ".join(split)
         return text + (f"; log: {self.log}" if self.log else "")
 
-
 class _Log:
+    """The batch's log: appended to, so that every run's lines stay; each run starts
+    with a ``# inkgraph ...`` header line and ends with a ``#`` summary line."""
+
     def __init__(self, path: str | None, header: str):
         self.path = path
         self._f: TextIO | None = None
         if path:
             try:
-                self._f = open(path, "w", encoding="utf-8")
+                self._f = open(path, "a", encoding="utf-8")
             except OSError as e:
                 raise DataError(f"log {path!r}: cannot write: {e.strerror}") from None
             self.write(f"# {header}")
@@ -470,6 +508,8 @@ def run_jobs(
     title: str = "batch",
     stdout: TextIO | None = None,
     stderr: TextIO | None = None,
+    dashboard: bool = False,
+    started: float | None = None,
 ) -> BatchReport:
     """Run checked jobs on a local or remote dask cluster.
 
@@ -486,7 +526,16 @@ def run_jobs(
     force : bool
         Render jobs whose output is up to date too.
     log : str, optional
-        File that gets one line per job (and the ``error:`` lines of failures).
+        File that gets one line per job (and the ``error:`` lines of failures),
+        appended to.
+    dashboard : bool
+        Serve the local cluster's Dask dashboard (on 127.0.0.1:8787, or the next free
+        port; needs bokeh) and print its address; for a remote cluster, print its
+        dashboard's address.  Off by default: the local cluster then binds no fixed
+        port at all, so nothing clashes with another cluster's.
+    started : float, optional
+        ``time.perf_counter()`` at the command's start (default: now), where the
+        summary's time counts from.
 
     Returns
     -------
@@ -499,6 +548,12 @@ def run_jobs(
     out = stdout or sys.stdout
     err = stderr or sys.stderr
     t0 = time.perf_counter()
+    started = t0 if started is None else started
+    if dashboard and not scheduler:
+        try:
+            import bokeh  # noqa: F401  (what Dask draws its dashboard with)
+        except ImportError:
+            raise ParamError("--dashboard needs the bokeh package (pip install 'bokeh>=3.1')") from None
     by_index = {j.index: j for j in jobs}
     results: dict[int, JobResult] = {}
     todo = []
@@ -507,30 +562,37 @@ def run_jobs(
             results[j.index] = JobResult(j.index, "skipped")
         else:
             todo.append(j)
-    report = BatchReport(jobs, results, log=log)
+    report = BatchReport(jobs, results, log=log, started=started)
     logger = _Log(log, f"inkgraph {__version__} {title}, {time.strftime('%Y-%m-%d %H:%M:%S')}, {len(jobs)} jobs")
     try:
         for j in jobs:
             if j.index in results:
                 logger.entry(j, results[j.index])
         if todo:
-            _run_todo(todo, by_index, results, report, logger, workers, scheduler, quiet, out, err, security)
-        report.seconds = time.perf_counter() - t0
+            _run_todo(todo, by_index, results, report, logger, workers, scheduler, quiet, out, err, security, dashboard)
+        report.finish()
         logger.write(f"# {report.summary()}")
     finally:
         logger.close()
     return report
 
 
-def _run_todo(todo, by_index, results, report, logger, workers, scheduler, quiet, out, err, security=None) -> None:
+def _run_todo(todo, by_index, results, report, logger, workers, scheduler, quiet, out, err, security=None, dashboard=False) -> None:
     from tqdm import tqdm
 
     # Jobs of one graph and one set of view-independent overrides next to each
     # other, so that a worker's cached iso-surface serves as many of them as it can.
     order = sorted(todo, key=lambda j: (j.graph, repr([o for o in j.overrides if not o[0].startswith("view.")]), j.index))
     tty = not quiet and hasattr(err, "isatty") and err.isatty()
+
+    def status(line: str) -> None:  # what is happening while nothing has finished yet
+        if not quiet:
+            print(line, file=err if tty else out, flush=True)
+
     t0 = time.perf_counter()
-    with _open_client(workers, scheduler, len(todo), security) as (client, where):
+    report.prepare_seconds = t0 - report.started
+    report.startup_what = "reaching the cluster" if scheduler else "starting the cluster"
+    with _open_client(workers, scheduler, len(todo), security, dashboard=dashboard, status=status) as (client, where):
         from dask.distributed import as_completed
 
         report.where = where
@@ -539,6 +601,11 @@ def _run_todo(todo, by_index, results, report, logger, workers, scheduler, quiet
             logger.write(f"# worker {addr}: {device}")
         t1 = time.perf_counter()
         report.startup_seconds = t1 - t0
+        if dashboard:
+            report.dashboard = client.dashboard_link
+            status(f"dashboard: {report.dashboard}")
+        status(f"rendering {len(todo)} job{'s' * (len(todo) != 1)} on {where} (up in {report.startup_seconds:.1f} s; "
+               "a worker's first job also makes its GL context and reads the data)")
         futures = {client.submit(_run_on_worker, j, key=f"inkgraph-job-{j.index}-{j.record['key'][:12]}", pure=False, retries=0): j for j in order}
         bar = tqdm(total=len(todo), unit="job", desc="rendering", file=err, disable=not tty)
         say = (lambda line: bar.write(line, file=err)) if tty else (lambda line: print(line, file=err))
@@ -550,6 +617,8 @@ def _run_todo(todo, by_index, results, report, logger, workers, scheduler, quiet
                 except Exception as e:  # the worker died (KilledWorker) or the cluster went away
                     r = JobResult(job.index, "crashed", errors=[f"{type(e).__name__}: {e}"])
                 results[job.index] = r
+                if n == 1:
+                    report.first_seconds = time.perf_counter() - t1
                 logger.entry(job, r)
                 for w in r.warnings:
                     say(f"warning: {job.name}: {w}")
@@ -598,6 +667,7 @@ def run_batch(
     GraphError
         Before anything runs, with every bad row named.
     """
+    kwargs.setdefault("started", time.perf_counter())
     jobs = check_manifest(manifest, graph=graph, out_dir=out_dir, allow_outside=allow_outside)
     if log is None and out_dir is not None:
         try:

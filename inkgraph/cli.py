@@ -8,7 +8,9 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import sys
+import time
 import warnings
 from pathlib import Path
 from typing import Any
@@ -111,6 +113,20 @@ def _cmd_render(args) -> int:
     return 0
 
 
+def _params_schema(model) -> dict:
+    """The JSON Schema of a params model, with the defaults that pydantic leaves out:
+    those a factory makes (lists), so that listings show ``[]``, not nothing."""
+    from pydantic_core import to_jsonable_python
+
+    schema = model.model_json_schema()
+    props = schema.get("properties", {})
+    for name, field in model.model_fields.items():
+        prop = props.get(field.alias or name)
+        if prop is not None and "default" not in prop and field.default_factory is not None:
+            prop["default"] = to_jsonable_python(field.default_factory())
+    return schema
+
+
 def _cmd_nodes(args) -> int:
     from .registry import default_registry
 
@@ -129,7 +145,7 @@ def _cmd_nodes(args) -> int:
                     for n, p in cls.inputs.items()
                 ],
                 "outputs": [{"name": n, "type": p.type, "description": p.description} for n, p in cls.outputs.items()],
-                "params": cls.Params.model_json_schema(),
+                "params": _params_schema(cls.Params),
             }
         )
     if args.json:
@@ -147,8 +163,8 @@ def _cmd_nodes(args) -> int:
         print(f"{e['type']} [{e['category']}]  ({ins}) -> ({outs})")
         print(f"    {e['description']}")
         for pname, prop in e["params"].get("properties", {}).items():
-            default = prop.get("default", "")
-            print(f"    - {pname} = {json.dumps(default)}: {prop.get('description', '')}")
+            default = f" = {json.dumps(prop['default'])}" if "default" in prop else ""
+            print(f"    - {pname}{default}: {prop.get('description', '')}")
     return 0
 
 
@@ -202,12 +218,45 @@ def _security(args):
     return cluster_security(args.scheduler, ca_file=args.tls_ca_file, cert=args.tls_cert, key=args.tls_key)
 
 
+def _process_age() -> float | None:
+    """Seconds since this process started, or None where that cannot be read.
+
+    On Linux from ``/proc`` (the start and the uptime both count from boot, to 10
+    ms; psutil's start time is rounded to the boot's whole second), else psutil's.
+    """
+    try:
+        with open("/proc/self/stat") as f:
+            start_ticks = int(f.read().rsplit(")", 1)[1].split()[19])  # field 22, starttime
+        with open("/proc/uptime") as f:
+            uptime = float(f.read().split()[0])
+        return max(0.0, uptime - start_ticks / os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError, AttributeError):
+        pass
+    try:
+        import psutil  # dask.distributed's own dependency
+
+        return max(0.0, time.time() - psutil.Process().create_time())
+    except Exception:
+        return None
+
+
+_STARTED: float | None = None  # time.perf_counter() at the command's start (set by main)
+
+
+def _command_started() -> float:
+    """Where the summaries of batch and animate count from: the process's start when
+    ``inkgraph`` runs as a command (Python's start and the imports count too), else
+    the call of `main`."""
+    return _STARTED if _STARTED is not None else time.perf_counter()
+
+
 def _cmd_batch(args) -> int:
     from .batch import run_batch
 
     security = _security(args)
     report = run_batch(args.manifest, graph=args.graph, log=args.log, workers=args.workers, scheduler=args.scheduler, force=args.force, quiet=args.quiet,
-                       security=security, out_dir=args.out_dir, allow_outside=args.allow_outside)
+                       security=security, out_dir=args.out_dir, allow_outside=args.allow_outside,
+                       dashboard=args.dashboard, started=_command_started())
     return report.exit_status
 
 
@@ -220,6 +269,7 @@ def _cmd_animate(args) -> int:
         sweeps=args.sweep, sets=args.set, size=args.size, ssaa=args.ssaa, dpi=args.dpi, output_port=args.output_port,
         workers=args.workers, scheduler=args.scheduler, security=_security(args), force=args.force, quiet=args.quiet,
         stereo=args.stereo, eye_separation=args.eye_separation, max_tile=args.max_tile,
+        dashboard=args.dashboard, started=_command_started(),
     )
     return report.exit_status
 
@@ -319,6 +369,8 @@ def _parser() -> argparse.ArgumentParser:
         sp.add_argument("--tls-cert", metavar="FILE", help="TLS: this client's certificate (default: distributed.comm.tls.client.cert)")
         sp.add_argument("--tls-key", metavar="FILE", help="TLS: this client's private key (default: distributed.comm.tls.client.key, or in --tls-cert's file)")
         sp.add_argument("--force", action="store_true", help="render outputs that are up to date too")
+        sp.add_argument("--dashboard", action="store_true", help="serve the local cluster's Dask dashboard (needs bokeh) and print its address; "
+                        "a remote cluster's address is printed (off by default: no fixed port is bound)")
         sp.add_argument("-q", "--quiet", action="store_true", help="no progress and no summary; errors only")
 
     bt = sub.add_parser("batch", help="render the jobs of a manifest (JSON or CSV) on a dask cluster")
@@ -357,6 +409,11 @@ def _version() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    global _STARTED
+    _STARTED = time.perf_counter()
+    if argv is None:  # the process's own command line: it started with the process
+        age = _process_age()
+        _STARTED -= age or 0.0
     try:
         args = _parser().parse_args(argv)
     except SystemExit as e:  # --help, --version, or a usage error (already printed)

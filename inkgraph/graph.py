@@ -171,12 +171,12 @@ class Graph:
         """Set ``NODE.PARAM`` or ``view.KEY`` (unvalidated for nodes; see `validate`)."""
         node_id, key = parse_endpoint(target)
         if node_id == "view":
+            if key not in View.model_fields:  # pydantic's own message for it has no suggestion
+                raise GraphError(Problem("view", f"no view setting {key!r}{_suggest(key, View.model_fields)}"))
             try:
                 setattr(self.view, key, value)
             except ValidationError as e:
                 raise GraphError([Problem(f"view.{key}", _describe_pydantic(x)[1]) for x in e.errors()])
-            except (AttributeError, ValueError):
-                raise GraphError(Problem("view", f"no view setting {key!r}{_suggest(key, View.model_fields)}"))
             return
         if node_id == "settings" and node_id not in self.nodes:
             # settings.KEY: a rendering default (stereo, eye_separation...), validated as the file's are

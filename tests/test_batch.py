@@ -79,7 +79,22 @@ def pixels(path: Path) -> np.ndarray:
 
 
 def log_lines(path: Path) -> list[str]:
-    return [l for l in path.read_text().splitlines() if not l.startswith("#")]
+    """The job lines of the log's last run (the log is appended to, run after run)."""
+    text = path.read_text()
+    last = text[text.rindex("# inkgraph "):]
+    return [l for l in last.splitlines() if not l.startswith("#")]
+
+
+def port_in_use(port: int) -> socket.socket | None:
+    """Hold 127.0.0.1:``port`` (a socket to close) unless something holds it already."""
+    s = socket.socket()
+    try:
+        s.bind(("127.0.0.1", port))
+        s.listen()
+        return s
+    except OSError:  # taken already: the condition the test wants
+        s.close()
+        return None
 
 
 # ---------------------------------------------------------------- local cluster
@@ -157,6 +172,57 @@ def test_second_run_skips_all_then_force_redoes(rendered):
     assert code == 0, err
     assert "12 jobs: 1 rendered, 11 skipped" in out
     assert [p.stat().st_mtime_ns != s for p, s in zip(outputs, stamps)] == [i == 4 for i in range(12)]
+
+
+def test_a_batch_from_the_command_line_tells_where_the_time_went(tmp_path):
+    """The real command, with Dask's default dashboard port taken: no word from Dask,
+    a line before anything renders, and a summary that counts from the command's
+    start in parts that add up; the log keeps every run."""
+    import re
+    import time
+
+    (tmp_path / "m.json").write_text(json.dumps({
+        "format_version": 1, "defaults": {"graph": "hatched_brain", "size": "48x48", "ssaa": 1, "set": CHEAP},
+        "jobs": [{"output": "a.png"}, {"output": "b.png", "set": {"view.azimuth": 90}}]}))
+    held = port_in_use(8787)
+    try:
+        t0 = time.perf_counter()
+        p = subprocess.run([sys.executable, "-m", "inkgraph.cli", "batch", "m.json", "--workers", "1"],
+                           capture_output=True, text=True, cwd=tmp_path, timeout=300)
+        wall = time.perf_counter() - t0
+    finally:
+        if held:
+            held.close()
+    assert p.returncode == 0, p.stderr
+    assert p.stderr == ""  # old: "warning: Port 8787 is already in use. ..."
+    lines = p.stdout.splitlines()
+    assert lines[0] == "starting a local cluster of 1 worker..."
+    assert lines[1].startswith("rendering 2 jobs on a local cluster of 1 worker (up in ")
+    assert [l.split()[:2] for l in lines[2:4]] == [["[1/2]", "ok"], ["[2/2]", "ok"]]
+    m = re.fullmatch(r"2 jobs: 2 rendered, 0 skipped \(up to date\), 0 failed in ([\d.]+) s on a local cluster of 1 worker: "
+                     r"([\d.]+) s loading and checking, ([\d.]+) s starting the cluster, ([\d.]+) s rendering "
+                     r"\(the first job after ([\d.]+) s, then [\d.]+ jobs/s\), ([\d.]+) s closing the cluster; log: m.log", lines[4])
+    assert m, lines[4]
+    total, prepare, start, render, first, close = map(float, m.groups())
+    assert abs(prepare + start + render + close - total) <= 0.25  # the parts add up (each rounded)
+    assert first <= render
+    # from the process's start: Python and the imports count (old: from the cluster's start)
+    assert prepare >= 0.3 and wall - 2.5 <= total <= wall
+    log = (tmp_path / "m.log").read_text()
+    p2 = subprocess.run([sys.executable, "-m", "inkgraph.cli", "batch", "m.json"], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert p2.returncode == 0 and p2.stdout.startswith("2 jobs: 0 rendered, 2 skipped (up to date)"), p2.stderr
+    appended = (tmp_path / "m.log").read_text()
+    assert appended.startswith(log)  # old: the second run overwrote the first's lines
+    assert appended.count("# inkgraph 0.1.0 batch of m.json") == 2
+    assert [l.split()[2] for l in log_lines(tmp_path / "m.log")] == ["skipped", "skipped"]
+
+
+def test_the_dashboard_needs_bokeh(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "bokeh", None)  # not installed
+    manifest = write_manifest(tmp_path, twelve_jobs()[:1])
+    code, out, err = cli("batch", manifest, "--workers", "1", "--dashboard")
+    assert (code, out, err) == (2, "", "error: --dashboard needs the bokeh package (pip install 'bokeh>=3.1')\n")
+    assert not manifest.with_suffix(".log").exists() and not (tmp_path / "figs").exists()
 
 
 def test_bad_rows_reject_the_manifest_before_anything_runs(tmp_path):
@@ -239,6 +305,32 @@ def test_example_manifest_matches_the_schema_and_plans():
     assert styles == {"screen", "print"}
     code, out, _ = cli("schema", "--manifest")
     assert code == 0 and json.loads(out)["title"] == "inkgraph batch manifest"
+
+
+def test_docs_describe_the_example_manifest_as_it_is():
+    example = json.loads((REPO / "docs/examples/batch_manifest.json").read_text())
+    doc = (REPO / "docs/batch.md").read_text()
+    section = doc[doc.index("## Manifests"):doc.index("Each job has an `output`")]
+    prose = " ".join(section.split("```")[0].split())
+    # the excerpt: the example's own defaults, and jobs that are the example's
+    excerpt = json.loads(section.split("```json\n", 1)[1].split("```", 1)[0])
+    assert excerpt["defaults"] == example["defaults"]
+    assert excerpt["jobs"] and all(job in example["jobs"] for job in excerpt["jobs"])
+    # the prose: its graph, its number of figures, each view and style it renders, its size
+    graph = Path(example["defaults"]["graph"]).name
+    assert f"`graphs/{graph}`" in prose and "hatched brain" not in prose
+    count = {6: "six", 8: "eight", 10: "ten", 12: "twelve"}[len(example["jobs"])]
+    assert f"{count} figures" in prose and f"Two of its {count} jobs" in prose
+    w, h = example["defaults"]["size"].split("x")
+    assert f"{w}×{h} at ssaa {example['defaults']['ssaa']}" in prose
+    for job in example["jobs"]:
+        style = job["set"]["composite.style"]
+        assert f"`{style}`" in prose, style
+        if "view.elevation" in job["set"]:
+            assert f"(elevation {job['set']['view.elevation']})" in prose
+        else:
+            assert f"(azimuth {job['set']['view.azimuth']})" in prose
+        assert Path(job["output"]).name.split("_")[0] in ("screen", "print")
 
 
 # ------------------------------------------------------- a cluster on loopback
@@ -343,6 +435,27 @@ def test_animate_turntable_gif(dask_cluster, tmp_path, gl):
         gif.seek(i)
         frame = np.asarray(gif.convert("L"))
         np.testing.assert_array_equal(frame, reference({"view.azimuth": 60.0 * i})[..., 0], err_msg=f"frame {i}")
+
+
+def test_animate_on_a_local_cluster_says_what_it_does(tmp_path):
+    """A preset by name; Dask's dashboard port taken and not a word about it; a line
+    before the first frame; the summary counts the video's writing too."""
+    out = tmp_path / "turn.gif"
+    held = port_in_use(8787)
+    try:
+        code, stdout, err = cli("animate", "hatched_brain", "-o", out, "--frames", "2", "--workers", "1", *ANIM)
+    finally:
+        if held:
+            held.close()
+    assert code == 0, err
+    assert err == ""  # old: "warning: Port 8787 is already in use. ..."
+    lines = stdout.splitlines()
+    assert lines[0] == "starting a local cluster of 1 worker..."
+    assert lines[1].startswith("rendering 2 jobs on a local cluster of 1 worker (up in ")
+    assert lines[-2].startswith("2 jobs: 2 rendered, 0 skipped (up to date), 0 failed in ")
+    assert " s loading and checking, " in lines[-2] and lines[-2].endswith(" s closing the cluster and writing the video")
+    assert lines[-1] == f"wrote {out} (2 frames, 64x64, 12 fps)"
+    assert Image.open(out).n_frames == 2
 
 
 def test_animate_zoom_mp4(dask_cluster, tmp_path, gl):

@@ -135,6 +135,7 @@ def test_a_4d_volume_with_an_index_renders(capsys, write_graph, tmp_path, gl):
         (["--set", "hatch.width=-3"], "parameter 'width' = -3"),
         (["--set", "nobody.width=3"], "--set 'nobody.width': no node 'nobody'"),
         (["--set", "view.zoom=0"], "view.zoom: Input should be greater than 0"),
+        (["--set", "view.azimut=30"], "view: no view setting 'azimut' (did you mean 'azimuth'?)"),
         (["--ssaa", "0"], "ssaa 0: must be between 1 and 8"),
     ],
 )
@@ -175,6 +176,27 @@ def test_nodes_json_lists_every_node_with_its_schema(capsys):
     assert hatch["inputs"][0]["type"] == "GBuffer" and hatch["outputs"][0] == {"name": "ink", "type": "Mask", "description": "Ink coverage, R8: 1 = ink."}
     width = hatch["params"]["properties"]["width"]
     assert width["minimum"] == 0.5 and width["maximum"] == 40 and width["default"] == 1.25
+
+
+def test_nodes_show_list_defaults_as_json_lists(capsys):
+    """Defaults made by a factory (lists) are shown as what they are: [] and the lists."""
+    from pydantic_core import to_jsonable_python
+
+    from inkgraph.registry import default_registry
+
+    hatch = default_registry().get("HatchLayer").Params()
+    code, out, _ = run(capsys, "nodes")
+    assert code == 0
+    lines = out.splitlines()
+    assert "    - objects = []: Object ids to hatch; empty = all." in lines  # old: objects = ""
+    directions = json.dumps(to_jsonable_python(hatch.directions))
+    assert any(l.startswith(f"    - directions = {directions}: ") for l in lines)
+    assert not any(' = "": ' in l for l in lines)
+    code, out, _ = run(capsys, "nodes", "--json")
+    props = {n["type"]: n for n in json.loads(out)}["HatchLayer"]["params"]["properties"]
+    assert props["objects"]["default"] == [] and props["directions"]["default"] == json.loads(directions)
+    code, out, _ = run(capsys, "nodes", "--markdown")
+    assert f" | `{directions}` | Plane normal of each layer" in out and " | `[]` | Object ids to hatch" in out
 
 
 def test_schema_command(capsys):

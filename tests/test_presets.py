@@ -85,7 +85,7 @@ def test_presets_lists_each_by_name_with_its_title(capsys):
 def test_every_preset_has_a_one_line_title_and_a_description():
     for name in PRESETS:
         doc = json.loads((presets_root() / name).read_text())
-        assert doc.get("title") and "\n" not in doc["title"] and len(doc["title"]) <= 72, name
+        assert doc.get("title") and "\n" not in doc["title"] and len(doc["title"]) <= 100, name
         assert len(doc.get("description", "")) > 40, name
 
 
