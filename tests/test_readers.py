@@ -249,3 +249,28 @@ def test_the_read_cache_keys_and_size_are_kept(tmp_path):
         nib.save(sphere_volume(n=8), tmp_path / f"v{k}.nii.gz")
         read_volume(tmp_path / f"v{k}.nii.gz")
     assert len(readers._CACHE) == 8 and read_volume(tmp_path / "ball.nii.gz") is not a
+
+
+class _EntryPoint:
+    def __init__(self, name, value, load):
+        self.name, self.value, self._load = name, value, load
+
+    def load(self):
+        return self._load()
+
+
+def test_readers_come_from_the_entry_point_group(monkeypatch, tmp_path):
+    from inkgraph.readers import _registry
+
+    def broken():
+        raise ImportError("no module named 'missing'")
+
+    groups = []
+    monkeypatch.setattr(_registry, "entry_points", lambda group: groups.append(group) or [
+        _EntryPoint("xyz", "my_formats.xyz:_XyzReader", lambda: _XyzReader),
+        _EntryPoint("gone", "missing.reader", broken),
+    ])
+    reg = ReaderRegistry()
+    with pytest.warns(UserWarning, match=r"reader plugin 'gone' \(missing.reader\) failed to load: no module named 'missing'"):
+        reg.load_entry_points()
+    assert groups == ["inkgraph.readers"] and [r.name for r in reg.readers()] == ["XYZ points"]

@@ -216,17 +216,24 @@ def _head(path: Path) -> bytes:
 
 
 _DEFAULT: ReaderRegistry | None = None
-_DEFAULT_LOCK = threading.Lock()
+_BUILDING: ReaderRegistry | None = None
+_DEFAULT_LOCK = threading.RLock()
 
 
 def default_readers() -> ReaderRegistry:
     """The process-wide reader registry: the built-in readers, then entry-point plugins."""
-    global _DEFAULT
+    global _DEFAULT, _BUILDING
     with _DEFAULT_LOCK:
-        if _DEFAULT is None:
-            reg = ReaderRegistry()
+        if _DEFAULT is not None:
+            return _DEFAULT
+        if _BUILDING is not None:   # a plugin module asking for the registry while it loads
+            return _BUILDING
+        reg = _BUILDING = ReaderRegistry()
+        try:
             for module in _BUILTIN:
                 reg.register_from(importlib.import_module(f"{__package__}.{module}"), origin="inkgraph")
             reg.load_entry_points()
             _DEFAULT = reg
+        finally:
+            _BUILDING = None
     return _DEFAULT
