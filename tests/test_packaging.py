@@ -105,3 +105,31 @@ def test_a_notebook_shows_the_graph_as_its_figure(write_graph, gl):
     # the same picture as rendering that size at the dpi scaled alike
     np.testing.assert_array_equal(shown, np.asarray(g.render(size=(480, 384), dpi=48.0)))
     assert inkgraph.Graph()._repr_png_() is None  # nothing to show: Jupyter prints the repr
+
+
+def test_pip_install_takes_every_package_and_data_file():
+    """Each package folder is in pyproject's `packages`, and each file of the
+    installed data folders matches its package-data (so a wheel is the checkout)."""
+    import fnmatch
+
+    tomllib = pytest.importorskip("tomllib")
+    cfg = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]
+    folders = {name: REPO / folder for name, folder in cfg["package-dir"].items()}
+    found = set()
+    for name, folder in folders.items():
+        for init in folder.rglob("__init__.py"):
+            rel = init.parent.relative_to(folder)
+            sub = ".".join((name, *rel.parts))
+            if sub not in folders or folders[sub] == init.parent:
+                found.add(sub)
+    assert found == set(cfg["packages"])
+    missing = []
+    for name, patterns in cfg["package-data"].items():
+        folder = folders[name]
+        for f in folder.rglob("*"):
+            if f.is_dir() or "__pycache__" in f.parts or f.suffix in (".py", ".pyc"):
+                continue
+            rel = f.relative_to(folder).as_posix()
+            if not any(fnmatch.fnmatchcase(rel, p) and rel.count("/") == p.count("/") for p in patterns):
+                missing.append(f"{name}: {rel}")
+    assert missing == []
