@@ -21,14 +21,16 @@ from __future__ import annotations
 
 import inspect
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from pathlib import Path
+from typing import Any, ClassVar, Optional
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from .errors import ParamError
 from .ports import PORT_TYPES, PortType
+from .resources import resolve_path
 
-__all__ = ["Node", "NodeParams", "Input", "Output"]
+__all__ = ["Node", "NodeParams", "Input", "Output", "CheckContext"]
 
 
 class NodeParams(BaseModel):
@@ -72,6 +74,16 @@ class Output:
     @property
     def port_type(self) -> PortType:
         return PORT_TYPES[self.type]
+
+
+class CheckContext:
+    """What a node's `check` and `cache_token` may use: path resolution, nothing of the GPU."""
+
+    def __init__(self, base_dir: Optional[Path]):
+        self.base_dir = base_dir
+
+    def resolve_path(self, path: str) -> Path:
+        return resolve_path(path, self.base_dir)
 
 
 class Node:
