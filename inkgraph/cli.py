@@ -73,6 +73,8 @@ def _load(path: str, sets: list[str] | None = None):
 def _cmd_validate(args) -> int:
     graph = _load(args.graph, args.set)
     graph.check()
+    for line in graph.notes():  # what the nodes inferred (a map's scale), not a problem
+        print(f"note: {line}")
     print(f"{args.graph}: ok ({len(graph.nodes)} nodes, {len(graph.links)} links)")
     return 0
 
@@ -403,7 +405,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _version() -> str:
-    from ._version import __version__
+    from . import __version__
 
     return __version__
 

@@ -21,16 +21,14 @@ from __future__ import annotations
 
 import inspect
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, ClassVar, Optional
+from typing import Any, ClassVar
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from .errors import ParamError
 from .ports import PORT_TYPES, PortType
-from .resources import resolve_path
 
-__all__ = ["Node", "NodeParams", "Input", "Output", "CheckContext"]
+__all__ = ["Node", "NodeParams", "Input", "Output"]
 
 
 class NodeParams(BaseModel):
@@ -74,16 +72,6 @@ class Output:
     @property
     def port_type(self) -> PortType:
         return PORT_TYPES[self.type]
-
-
-class CheckContext:
-    """What a node's `check` and `cache_token` may use: path resolution, nothing of the GPU."""
-
-    def __init__(self, base_dir: Optional[Path]):
-        self.base_dir = base_dir
-
-    def resolve_path(self, path: str) -> Path:
-        return resolve_path(path, self.base_dir)
 
 
 class Node:
@@ -169,6 +157,17 @@ class Node:
 
         ``ctx`` offers ``resolve_path``.  The default finds none.
         """
+        return []
+
+    def inspect(self, ctx: "Any") -> dict[str, Any] | None:
+        """Output values to be had without a GPU when the graph is checked (a source's
+        data), or None.  `Graph.notes` hands them to the nodes they feed.  Default: None."""
+        return None
+
+    def notes(self, ctx: "Any", **inputs: Any) -> list[str]:
+        """What `inkgraph validate` should tell about how this node reads its inputs (a
+        scale it inferred), one line each.  ``inputs`` holds the values that upstream
+        nodes' `inspect` gave; a guess is told with ``ctx.warn``.  Default: none."""
         return []
 
     def screen_margin(self, camera: "Any") -> float:

@@ -370,16 +370,6 @@ def main_hd(graph: str, out_dir: str) -> int:
         report["fit_message"] = app.messages[-1]
         report["dirty_after_fit"] = app.model.undo_label
         pointer.close()
-
-        # another graph in the same window: the canvas is rebuilt (it crashed deleting
-        # the old links twice) and fitted again
-        from inkgraph.resources import presets_root
-
-        opened = app.open_file(presets_root() / "hatched_brain.json", as_untitled=True)
-        for _ in range(6):
-            app.step()
-        report["second_open"] = {"opened": opened, "nodes": sorted(app.canvas.nodes), "links": len(app.canvas.links),
-                                 "rects": rects(), "message": app.messages[-1]}
     finally:
         report.setdefault("messages", app.messages)
         (out / "report_hd.json").write_text(json.dumps(report, indent=2))

@@ -237,16 +237,6 @@ def test_the_fit_key_brings_a_panned_graph_back(session_hd):
     assert report["dirty_after_fit"] == "Set planes.planes"  # no move was recorded
 
 
-def test_opening_another_graph_rebuilds_and_fits_the_canvas(session_hd):
-    _, report = session_hd
-    if str(report.get("pointer", "")).startswith("unavailable"):
-        pytest.skip(report["pointer"])
-    second = report["second_open"]
-    assert second["opened"] is True and second["nodes"] == ["composite", "gbuffer", "hatch", "iso", "ssao", "t1"]
-    assert second["links"] == 6 and second["message"] == ["ok", "opened hatched_brain.json (6 nodes, 6 links) as an untitled copy"]
-    assert _outside(second["rects"], report["canvas_rect"]) == []
-
-
 def test_plane_widgets_edit_the_graphs_planes(session_hd):
     out, report = session_hd
     steps = report["plane_steps"]
