@@ -119,7 +119,7 @@ def render_job(job: Job) -> JobResult:
     User errors come back as a ``"failed"`` result, never as an exception, so that
     a cluster does not retry them or print tracebacks.
     """
-    from . import __version__
+    from ._version import __version__
     from .executor import FrameRequest
     from .graphfile import load_graph
     from .imageio import write_image
@@ -543,7 +543,7 @@ def run_jobs(
         Its ``exit_status`` is what the command exits with; ``summary()`` the line
         the command prints at the end.
     """
-    from . import __version__
+    from ._version import __version__
 
     out = stdout or sys.stdout
     err = stderr or sys.stderr

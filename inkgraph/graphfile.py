@@ -22,7 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from .errors import DataError, GraphError, Problem
 from .fileio import atomic_write
-from .graph import ID_PATTERN, Graph, Link, NodeSpec, RenderSettings
+from .graph import FORMAT_VERSION, ID_PATTERN, Graph, Link, NodeSpec, RenderSettings
 from .view import View
 
 __all__ = [
@@ -39,7 +39,6 @@ __all__ = [
     "resolve_graph_path",
 ]
 
-FORMAT_VERSION = 1
 MAX_GRAPH_BYTES = 16 * 1024 * 1024
 PRESET_SUFFIX = ".json"
 _ENDPOINT = r"^[A-Za-z_][A-Za-z0-9_\-]*\.[A-Za-z_][A-Za-z0-9_]*$"
@@ -143,24 +142,7 @@ def graph_from_dict(doc: Any, source: str = "graph", base_dir: Path | None = Non
 
 def graph_to_dict(graph: Graph) -> dict:
     """The JSON document of ``graph`` (params as set, not with defaults filled in)."""
-    doc: dict[str, Any] = {"format_version": FORMAT_VERSION}
-    if graph.title:
-        doc["title"] = graph.title
-    if graph.description:
-        doc["description"] = graph.description
-    nodes = []
-    for spec in graph.nodes.values():
-        entry: dict[str, Any] = {"id": spec.id, "type": spec.type, "params": spec.params}
-        if spec.editor:
-            entry["editor"] = spec.editor
-        nodes.append(entry)
-    doc["nodes"] = nodes
-    doc["links"] = [{"from": l.from_str, "to": l.to_str} for l in graph.links]
-    doc["view"] = graph.view.model_dump(mode="json", exclude_defaults=False)
-    doc["output"] = graph.output
-    # only the settings the file (or the user) set: new settings don't grow old files
-    doc["settings"] = graph.settings.model_dump(mode="json", exclude_unset=True)
-    return json.loads(json.dumps(doc))  # plain JSON types only (tuples become lists)
+    return graph.to_dict()
 
 
 def dumps(graph: Graph) -> str:

@@ -42,7 +42,7 @@ from typing import Any, Literal, Optional, Union
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from .errors import DataError, GraphError, InkgraphError, Problem
-from .executor import FrameRequest, parse_size
+from .planner import FrameRequest, parse_size
 from .graph import Graph, parse_endpoint
 from .graphfile import graph_to_dict, load_graph, resolve_graph_path
 from .imageio import IMAGE_SUFFIXES, read_image_text
@@ -311,7 +311,7 @@ def graph_digest(graph: Graph) -> str:
 
 
 def _record(graph_sha: str, overrides, size, ssaa, dpi, port) -> dict:
-    from . import __version__
+    from ._version import __version__
 
     record = {
         "inkgraph": __version__,

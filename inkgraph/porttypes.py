@@ -226,7 +226,7 @@ def _texture_summary(t: TextureData) -> str:
 
 
 def _image_preview(value, runtime) -> np.ndarray:
-    from .executor import to_image   # the executor's display mapping; imported when used (GL)
+    from .display import to_image   # the display mapping (reading textures needs the runtime)
 
     return to_image(value, runtime)
 

@@ -1,7 +1,6 @@
 """`FiberRender`: streamlines as ink lines with depth-dependent halos (paper §3.1, §3.4)."""
 from __future__ import annotations
 
-import moderngl
 import numpy as np
 from pydantic import Field
 
@@ -58,6 +57,7 @@ class FiberRender(Node):
         return self.drawn_segments(streamlines, preview=True) < streamlines.n_segments
 
     def run(self, ctx, streamlines):
+        import moderngl  # a frame needs GL; listing and validating nodes do not
         cam = ctx.camera
         size = cam.size
         color = ctx.texture(size, 4, "f1")

@@ -1,7 +1,6 @@
 """`GBuffer`: rasterise surfaces into deferred-shading buffers (paper §3.2.2)."""
 from __future__ import annotations
 
-import moderngl
 import numpy as np
 from pydantic import Field
 
@@ -44,6 +43,7 @@ class GBuffer(Node):
         return any(m.lod is not None for m in meshes)
 
     def run(self, ctx, meshes, clip=None):
+        import moderngl  # a frame needs GL; listing and validating nodes do not
         cam = ctx.camera
         size = cam.size
         pos = ctx.texture(size, 4, "f4")

@@ -2,7 +2,6 @@
 (paper §3.3 steps 1-2, and the mask of §3.4, Fig. 9(b))."""
 from __future__ import annotations
 
-import moderngl
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
@@ -125,6 +124,7 @@ class PlaneMask(Node):
         return lines
 
     def run(self, ctx, planes, volume, segmentation=None, gbuffer=None):
+        import moderngl  # a frame needs GL; listing and validating nodes do not
         p = self.params
         iso, gray = self.thresholds(volume, segmentation, ctx.warn)
         cam = gbuffer.camera if gbuffer is not None else ctx.camera

@@ -4,7 +4,6 @@ from __future__ import annotations
 import math
 import time
 
-import moderngl
 import numpy as np
 from pydantic import Field
 
@@ -146,6 +145,7 @@ class Stipple(Node):
         cull: bool = Field(True, description="Read the mask back to skip tiles far from gray matter (same dots, less CPU time).")
 
     def run(self, ctx, planes, mask):
+        import moderngl  # a frame needs GL; listing and validating nodes do not
         p = self.params
         cam = mask.camera or ctx.camera
         size = cam.size

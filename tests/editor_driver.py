@@ -281,6 +281,19 @@ def main_hd(graph: str, out_dir: str) -> int:
         app.step()
         steps["remove"] = app.model.param_value("planes", "planes")
         steps["rows_after_remove"] = len(app.panels.widgets[("planes", "planes")][0])
+        # plane 2 edited as a free plane (point and normal rows), then put back on the z axis
+        fire(app.panels.widgets[("planes", "planes")][0][1]["axis"], "free")
+        app.step()
+        row = app.panels.widgets[("planes", "planes")][0][1]
+        steps["free_rows"] = sorted(k for k in row if k in ("point", "normal", "offset"))
+        fire(row["normal"], [0.0, 0.6, -0.8])
+        app.step()
+        steps["free_normal"] = app.model.param_value("planes", "planes")[1]
+        app.model.end_gesture()
+        fire(app.panels.widgets[("planes", "planes")][0][1]["axis"], "z")
+        app.step()
+        steps["back_to_z"] = app.model.param_value("planes", "planes")[1]
+        steps["rows_back_to_z"] = sorted(k for k in app.panels.widgets[("planes", "planes")][0][1] if k in ("point", "normal", "offset"))
         report["plane_steps"] = steps
         app.wait_for_preview(120)
         report["status_after_planes"] = app.messages[-1]
@@ -370,6 +383,16 @@ def main_hd(graph: str, out_dir: str) -> int:
         report["fit_message"] = app.messages[-1]
         report["dirty_after_fit"] = app.model.undo_label
         pointer.close()
+
+        # another graph in the same window: the canvas is rebuilt (it crashed deleting
+        # the old links twice) and fitted again
+        from inkgraph.resources import presets_root
+
+        opened = app.open_file(presets_root() / "hatched_brain.json", as_untitled=True)
+        for _ in range(6):
+            app.step()
+        report["second_open"] = {"opened": opened, "nodes": sorted(app.canvas.nodes), "links": len(app.canvas.links),
+                                 "rects": rects(), "message": app.messages[-1]}
     finally:
         report.setdefault("messages", app.messages)
         (out / "report_hd.json").write_text(json.dumps(report, indent=2))

@@ -237,6 +237,16 @@ def test_the_fit_key_brings_a_panned_graph_back(session_hd):
     assert report["dirty_after_fit"] == "Set planes.planes"  # no move was recorded
 
 
+def test_opening_another_graph_rebuilds_and_fits_the_canvas(session_hd):
+    _, report = session_hd
+    if str(report.get("pointer", "")).startswith("unavailable"):
+        pytest.skip(report["pointer"])
+    second = report["second_open"]
+    assert second["opened"] is True and second["nodes"] == ["composite", "gbuffer", "hatch", "iso", "ssao", "t1"]
+    assert second["links"] == 6 and second["message"] == ["ok", "opened hatched_brain.json (6 nodes, 6 links) as an untitled copy"]
+    assert _outside(second["rects"], report["canvas_rect"]) == []
+
+
 def test_plane_widgets_edit_the_graphs_planes(session_hd):
     out, report = session_hd
     steps = report["plane_steps"]
@@ -248,6 +258,9 @@ def test_plane_widgets_edit_the_graphs_planes(session_hd):
     assert steps["add"][:2] == [sag, flipped] and added["normal"] == [0.0, 1.0, 0.0]  # the free axis, y
     assert steps["rows_after_add"] == 3
     assert steps["remove"] == [sag, flipped] and steps["rows_after_remove"] == 2
+    assert steps["free_rows"] == ["normal", "point"]  # a free plane shows its point and normal
+    assert steps["free_normal"] == {"point": [0.0, 0.0, 48.0], "normal": [0.0, 0.6, -0.8]}
+    assert steps["back_to_z"] == flipped and steps["rows_back_to_z"] == ["offset"]
     saved = json.loads((out / "fig01_saved.json").read_text())
     assert next(n for n in saved["nodes"] if n["id"] == "planes")["params"]["planes"] == [sag, flipped]
 

@@ -95,6 +95,23 @@ def test_preview_matches_a_render_on_the_main_thread(editing, gl):
     assert r.floats["out.image"].max() == 1.0  # white paper, float RGBA for the texture
 
 
+def test_a_result_carries_the_camera_its_frame_was_drawn_with(editing):
+    """The editor maps a plane drag on the preview through it."""
+    from inkgraph.camera import make_camera
+
+    model, rt = editing
+    r = rt.wait(rt.submit(model.graph, SIZE, [model.graph.output], ssaa=2))
+    cam = r.camera
+    assert cam is not None and cam.size == (2 * SIZE[0], 2 * SIZE[1])
+    # turned as the graph's view says (the rotation does not depend on the scene's bounds)
+    expected = make_camera(model.graph.view, [np.array([[-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]])], cam.size)
+    assert np.allclose(cam.view[:3, :3], expected.view[:3, :3])
+    model.set_view(azimuth=model.graph.view.azimuth + 90)
+    turned = rt.wait(rt.submit(model.graph, SIZE, [model.graph.output], ssaa=2)).camera
+    assert not np.allclose(turned.view, cam.view)
+    assert np.allclose(turned.center, cam.center)  # orbiting about the same scene centre
+
+
 def test_a_preview_request_draws_levels_of_detail(editing, gl):
     model, rt = editing
     model.set_param("iso", "lod_triangles", 500)

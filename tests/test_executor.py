@@ -6,6 +6,7 @@ import pytest
 
 import inkgraph
 from inkgraph import Executor, FrameRequest, ParamError
+from inkgraph.executor import FrameCancelled
 
 from conftest import ball_graph
 
@@ -100,7 +101,10 @@ def test_figure_is_white_with_ink_on_the_surface_only(ball):
     assert (img[background][:, :3] == 255).all()
     assert ink.any()
     assert not (ink & background).any()
-    assert set(np.unique(img[..., :3])) <= set(range(256))
+    assert (img[..., 3] == 255).all()                          # opaque paper, no holes
+    surface = ~background
+    assert 0.05 < ink[surface].mean() < 0.3                    # hatched, not filled (measured 0.12)
+    assert img[surface][:, 0].min() == 0                       # the strokes are black
     # black ink on white: gray levels only
     assert (img[..., 0] == img[..., 1]).all() and (img[..., 1] == img[..., 2]).all()
 
@@ -145,3 +149,52 @@ def test_render_returns_an_array_that_shows_itself(ball, tmp_path):
     img.save(tmp_path / "x.png")
     assert np.array_equal(np.asarray(Image.open(tmp_path / "x.png").convert("RGBA")), np.asarray(img))
     assert type(img[..., 0] < 128) is np.ndarray   # arithmetic gives plain arrays back
+
+
+def test_the_plan_says_what_the_next_frame_runs(ball):
+    ex = Executor(ball)
+    req = FrameRequest.make(ball)
+    assert ex.plan(req).stale == {"vol", "iso"}                # the camera waits for the surface
+    ex.render(req)
+    assert ex.plan(req).stale == set()
+    g = ball.copy()
+    g.nodes["ao"].params["radius"] = 9.0
+    ex.update(g)
+    before = counts(ex)
+    stale = ex.plan(req).stale
+    ex.render(req)
+    ran = {n for n, c in counts(ex).items() if c > before[n]}
+    assert stale == ran == {"ao", "hatch", "out"}
+    turned = FrameRequest.make(ball, view=ball.view.model_copy(update={"azimuth": 75.0}))
+    before = counts(ex)
+    stale = ex.plan(turned).stale
+    ex.render(turned)
+    assert stale == {n for n, c in counts(ex).items() if c > before[n]} == {"gb", "ao", "hatch", "out"}
+
+
+def test_a_frame_stops_between_nodes_when_asked_and_keeps_what_ran(ball):
+    asked = []
+
+    def cancel_after_three():
+        asked.append(1)
+        return len(asked) > 3
+
+    ex = Executor(ball, should_cancel=cancel_after_three)
+    req = FrameRequest.make(ball)
+    with pytest.raises(FrameCancelled, match="frame stopped before node 'ao'"):
+        ex.render(req)
+    assert counts(ex) == {"vol": 1, "iso": 1, "gb": 1, "ao": 0, "hatch": 0, "out": 0}
+    assert ex.failed_node is None
+    ex.should_cancel = None
+    ex.render(req)                                             # the rest runs, the surface does not again
+    assert counts(ex) == {n: 1 for n in ball.nodes}
+    ex.release()
+
+
+def test_the_node_that_failed_is_named(ball, monkeypatch):
+    ex = Executor(ball)
+    monkeypatch.setattr(type(ex.node("hatch")), "run", lambda self, ctx, **kw: 1 / 0)
+    with pytest.raises(ZeroDivisionError):
+        ex.render(FrameRequest.make(ball))
+    assert ex.failed_node == "hatch"
+    ex.release()

@@ -374,7 +374,8 @@ class EditorApp:
             dpg.focus_item("ig_add_search")
 
     def _typing(self) -> bool:
-        return any(dpg.does_item_exist(t) and dpg.is_item_active(t) for t in self.text_widgets)
+        """Whether a key goes to a widget: a text field, or a number typed after Ctrl+click."""
+        return any(dpg.does_item_exist(t) and dpg.is_item_active(t) for t in self.text_widgets) or self.panels.editing()
 
     def _on_key(self, sender, key, user_data=None) -> None:
         if self._typing():

@@ -80,10 +80,10 @@ class CanvasView:
         """Forget every node view (a new graph); the next sync rebuilds them, then fits."""
         for link_tag in list(self._link_of):
             dpg.delete_item(link_tag)
+        self.links.clear()  # before the nodes: deleting a node deletes the links it still knows
+        self._link_of.clear()
         for nid in list(self.nodes):
             self._delete_node_view(nid)
-        self.links.clear()
-        self._link_of.clear()
         self._selection = []
         self.render_errors = {}
         self.render_warnings = {}

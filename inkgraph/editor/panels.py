@@ -232,6 +232,15 @@ class ParamPanels:
         if op in ("add", "remove", "axis"):
             self.refresh(nid, name, force=True)
 
+    def editing(self) -> bool:
+        """Whether a parameter widget has the keyboard (a slider typed into, a number field)."""
+        for tag, _ in self.widgets.values():
+            for t in tag if isinstance(tag, list) else [tag]:
+                for tt in t.values() if isinstance(t, dict) else [t]:
+                    if dpg.does_item_exist(tt) and dpg.is_item_active(tt):
+                        return True
+        return False
+
     # ----------------------------------------------------------- refreshing
     def forget_node(self, nid: str) -> None:
         for key in [k for k in self.widgets if k[0] == nid]:

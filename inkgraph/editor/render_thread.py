@@ -31,7 +31,8 @@ import networkx as nx
 import numpy as np
 
 from ..errors import GraphError, InkgraphError, InkgraphWarning, Problem
-from ..executor import Executor, FrameRequest, downsample, to_image
+from ..executor import Executor, FrameCancelled, FrameRequest
+from ..output import downsample, to_image
 from ..graph import Graph, parse_endpoint
 from ..porttypes import port_type_of
 from ..values import TextureData
@@ -104,34 +105,6 @@ class _Request:
 
 
 _WARNING_RE = re.compile(r"^node '([^']+)': (.*)$", re.S)
-
-
-class _Superseded(Exception):
-    pass
-
-
-class _NodeFailure(Exception):
-    def __init__(self, node_id: str, error: BaseException):
-        super().__init__(str(error))
-        self.node_id = node_id
-        self.error = error
-
-
-class _EditorExecutor(Executor):
-    """The executor, stopping between nodes when a newer request waits, and naming
-    the node that failed."""
-
-    cancelled = staticmethod(lambda: False)
-
-    def _run(self, nid, *args, **kwargs):
-        if self.cancelled():
-            raise _Superseded()
-        try:
-            return super()._run(nid, *args, **kwargs)
-        except (_Superseded, _NodeFailure):
-            raise
-        except Exception as e:
-            raise _NodeFailure(nid, e) from e
 
 
 def summarize(value: Any) -> str:
@@ -311,7 +284,7 @@ class RenderThread:
                 else:
                     try:
                         result = self._render(runtime, req)
-                    except _Superseded:
+                    except FrameCancelled:   # a newer request waits
                         self._count_runs(self._executor)
                         with self._cond:
                             self._busy = False
@@ -370,8 +343,7 @@ class RenderThread:
         sub = _subgraph(graph, needed)
         try:
             if executor is None:
-                executor = _EditorExecutor(sub, runtime=runtime, registry=self.registry)
-                executor.cancelled = self._newer_waiting
+                executor = Executor(sub, runtime=runtime, registry=self.registry, should_cancel=self._newer_waiting)
                 self._executor = executor
             else:
                 executor.update(sub)
@@ -424,14 +396,19 @@ class RenderThread:
                     result.floats[out] = np.multiply(img, np.float32(1 / 255.0), dtype=np.float32).ravel()
                 else:
                     result.summaries[out] = summarize(value)
-            except _NodeFailure as f:
-                err = f.error
+            except FrameCancelled:
+                raise
+            except Exception as err:
+                node_id = executor.failed_node   # the node whose run raised, if one did
+                if node_id is None:
+                    if not isinstance(err, InkgraphError):
+                        raise
+                    result.errors[out] = str(err)
+                    continue
                 msg = str(err) if isinstance(err, InkgraphError) else f"internal error: {type(err).__name__}: {err}"
                 if not isinstance(err, InkgraphError):
                     traceback.print_exception(type(err), err, err.__traceback__)
-                prefix = f"node {f.node_id!r}"
+                prefix = f"node {node_id!r}"
                 short = msg.split(": ", 1)[1] if msg.startswith(prefix) and ": " in msg else msg
-                result.node_errors.setdefault(f.node_id, []).append(short)
+                result.node_errors.setdefault(node_id, []).append(short)
                 result.errors[out] = msg
-            except InkgraphError as e:
-                result.errors[out] = str(e)

@@ -1,0 +1,164 @@
+"""The output stage: from a node's value to the pixels of a figure, or a file.
+
+Between the executor and its callers (the CLI, batch, ``Graph.render``): the
+supersampling resolve (on the GPU for RGBA8 images, so only the output-size image
+crosses to the CPU), the display mapping of any other texture (`to_image`), print
+thresholding, the red-cyan anaglyph, tiled rendering of frames larger than the GPU
+allows, and writing the image.  The executor runs one frame (or tile) of a plan;
+everything here is what turns that into the image asked for.
+"""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .display import to_image
+from .errors import ParamError
+from .planner import FrameRequest
+from .values import TextureData
+
+if TYPE_CHECKING:  # the executor imports this module for Executor.render_array
+    from .executor import Executor
+    from .gpu.runtime import GPURuntime
+
+__all__ = ["render_frame", "render_to_file", "read_back", "to_image", "downsample", "print_threshold", "anaglyph", "LUMA"]
+
+# Rec. 601 luma, the gray level of an RGB pixel (print thresholding, anaglyph eyes)
+LUMA = np.array([0.299, 0.587, 0.114], np.float32)
+
+
+def render_frame(executor: "Executor", request: FrameRequest, output: str | None = None) -> np.ndarray:
+    """Render and read ``output`` back as an ``(H, W, 4)`` uint8 image at output size.
+
+    Frames larger than the GPU allows (or than ``max_tile``) are rendered in tiles
+    that overlap by the nodes' screen margins and equal the untiled image; stereo
+    requests render both eyes through the same cache and combine them; a print
+    ``threshold`` turns the resolved image into black and white.
+    """
+    if request.threshold is not None:
+        img = render_frame(executor, dataclasses.replace(request, threshold=None), output)
+        return print_threshold(img, request.threshold)
+    if request.stereo == "anaglyph":
+        # each eye's camera resolves the separation (an automatic one from the viewing
+        # distance) inside its frame, once the scene's bounds are known
+        eyes = [render_frame(executor, dataclasses.replace(request, stereo="none", eye=eye), output) for eye in (-1, 1)]
+        return anaglyph(*eyes)
+    limit = executor.framebuffer_limit
+    if request.max_tile:
+        limit = min(limit, request.max_tile)
+    fw, fh = request.framebuffer_size
+    if request.tile is None and (fw > limit or fh > limit):
+        return _tiled(executor, request, output, limit)
+    out = output or executor.graph.output
+    value = executor.render(request, [out] if out else None)[out or executor.graph.output]
+    return read_back(executor.runtime, value, out, request.ssaa, request.framebuffer_size)
+
+
+def render_to_file(executor: "Executor", request: FrameRequest, path: str | Path, output: str | None = None,
+                   bits: int | None = None) -> np.ndarray:
+    """`render_frame`, written atomically to ``path`` (PNG or TIFF) at the request's dpi;
+    returns the image."""
+    from .imageio import write_image
+
+    image = render_frame(executor, request, output)
+    write_image(path, image, dpi=request.dpi, bits=bits)
+    return image
+
+
+def print_threshold(img: np.ndarray, threshold: float) -> np.ndarray:
+    """Print line art: pixels whose gray level is below ``threshold`` (0..1) black, the rest white.
+
+    Parameters
+    ----------
+    img : (H, W, 4) uint8 ndarray
+    """
+    gray = img[..., :3].astype(np.float32) @ LUMA
+    out = np.full(img.shape[:2] + (4,), 255, np.uint8)
+    out[..., :3] = np.where(gray < threshold * 255, 0, 255).astype(np.uint8)[..., None]
+    return out
+
+
+def anaglyph(left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """Red-cyan anaglyph: the left eye's gray levels in red, the right eye's in green and blue.
+
+    Parameters
+    ----------
+    left, right : (H, W, 4) uint8 ndarray
+    """
+    gray = [e[..., :3].astype(np.float32) @ LUMA for e in (left, right)]
+    out = np.empty_like(left)
+    out[..., 0] = np.clip(gray[0] + 0.5, 0, 255).astype(np.uint8)
+    out[..., 1] = out[..., 2] = np.clip(gray[1] + 0.5, 0, 255).astype(np.uint8)
+    out[..., 3] = 255
+    return out
+
+
+def read_back(runtime: "GPURuntime", value: Any, name: str, ssaa: int, frame: tuple[int, int]) -> np.ndarray:
+    """The one read-back of a frame: RGBA8 images are resolved on the GPU first, so
+    only the output-size image crosses to the CPU; other outputs go through `to_image`.
+
+    ``frame`` is the framebuffer's size: an output computed at a lower resolution
+    (SSAO's half resolution) is shown at it, each of its pixels as a block.
+    """
+    if isinstance(value, TextureData) and value.components == 4 and value.dtype == "f1":
+        tex = value.texture
+        if ssaa == 1:
+            return runtime.read_texture(tex)
+        w, h = tex.width // ssaa, tex.height // ssaa
+        prog = runtime.program("resolve", {"FACTOR": ssaa})
+        small = runtime.pool.acquire((w, h), 4, "f1")
+        try:
+            with runtime.target([small]):
+                tex.use(0)
+                runtime.set_uniforms(prog, t_image=0)
+                runtime.draw_fullscreen(prog)
+            return runtime.read_texture(small)
+        finally:
+            runtime.pool.release(small)
+    return downsample(_fit(to_image(value, runtime, name), frame), ssaa)
+
+
+def _tiled(executor: "Executor", request: FrameRequest, output: str | None, limit: int) -> np.ndarray:
+    # the scene's bounds (and so the camera) come from the view-independent nodes
+    executor.prepare(request, output)
+    margin = executor.screen_margin(request)
+    step = 2 * request.ssaa
+    core = (limit - 2 * margin) // step * step
+    if core < step:
+        raise ParamError(f"tiles of {limit} pixels cannot hold the {margin}-pixel overlap this graph needs; raise max_tile")
+    fw, fh = request.framebuffer_size
+    s = request.ssaa
+    out = output or executor.graph.output
+    result = np.empty((request.size[1], request.size[0], 4), np.uint8)
+    for ty in range(0, fh, core):
+        for tx in range(0, fw, core):
+            cw, ch = min(core, fw - tx), min(core, fh - ty)
+            x0, y0 = max(0, tx - margin), max(0, ty - margin)
+            x1, y1 = min(fw, tx + cw + margin), min(fh, ty + ch + margin)
+            sub = dataclasses.replace(request, tile=(x0, y0, x1 - x0, y1 - y0))
+            img = read_back(executor.runtime, executor.render(sub, [out])[out], out, s, (x1 - x0, y1 - y0))   # at output resolution
+            oy, ox = (ty - y0) // s, (tx - x0) // s
+            result[ty // s : (ty + ch) // s, tx // s : (tx + cw) // s] = img[oy : oy + ch // s, ox : ox + cw // s]
+    return result
+
+
+def _fit(img: np.ndarray, frame: tuple[int, int]) -> np.ndarray:
+    """An ``(H, W, C)`` image of a lower-resolution pass, its pixels repeated up to ``frame`` (w, h)."""
+    h, w = img.shape[:2]
+    if (w, h) == tuple(frame) or w >= frame[0] or h >= frame[1]:
+        return img
+    fx, fy = -(-frame[0] // w), -(-frame[1] // h)
+    return np.repeat(np.repeat(img, fy, axis=0), fx, axis=1)[: frame[1], : frame[0]]
+
+
+def downsample(img: np.ndarray, factor: int) -> np.ndarray:
+    """Box-filter an ``(H, W, C)`` uint8 image by an integer factor (SSAA resolve)."""
+    if factor == 1:
+        return img
+    h, w, c = img.shape
+    h2, w2 = h // factor, w // factor
+    a = img[: h2 * factor, : w2 * factor].reshape(h2, factor, w2, factor, c).astype(np.float32)
+    return np.clip(a.mean(axis=(1, 3)) + 0.5, 0, 255).astype(np.uint8)
