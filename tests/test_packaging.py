@@ -68,8 +68,8 @@ print(json.dumps({{
 def readme_python() -> str:
     """The README's Python example, exactly as written there."""
     text = (REPO / "README.md").read_text()
-    (block,) = re.findall(r"```python\n(.*?)```", text, flags=re.S)
-    return block
+    after = text[text.index("From Python"):]
+    return re.search(r"```python\n(.*?)```", after, flags=re.S).group(1)
 
 
 @pytest.mark.parametrize("where", ["checkout", "elsewhere"])
