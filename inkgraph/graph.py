@@ -1,12 +1,15 @@
 """The graph model: node instances, links, view and output; validation and order.
 
 This layer knows node specs, ports, params models and links.  It knows nothing of
-OpenGL, files or the editor (``Graph.render`` imports the executor only when called).
+OpenGL, files or the editor: ``Graph.render`` imports the output stage only when
+called, and nothing below the graph imports it back (the module import graph is
+acyclic; ``tests/test_imports.py`` checks).
 """
 from __future__ import annotations
 
 import copy
 import difflib
+import json
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,34 +19,20 @@ import networkx as nx
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from .errors import GraphError, Problem
+from .links import ID_PATTERN, Link, parse_endpoint
+from .node import CheckContext, Node
 from .registry import NodeRegistry, default_registry
-from .resources import resolve_path
 from .view import View
 
 if TYPE_CHECKING:
     import numpy as np
 
-__all__ = ["Graph", "NodeSpec", "Link", "RenderSettings", "parse_endpoint", "ID_PATTERN"]
+__all__ = ["Graph", "NodeSpec", "Link", "RenderSettings", "parse_endpoint", "ID_PATTERN", "FORMAT_VERSION"]
 
-ID_PATTERN = r"^[A-Za-z_][A-Za-z0-9_\-]*$"
+FORMAT_VERSION = 1  # of the graph file's document (see inkgraph.graphfile)
 _ID_RE = re.compile(ID_PATTERN)
 REPR_SIZE = 480  # longer side of the picture a notebook shows for a graph (`Graph._repr_png_`)
-
-
-def parse_endpoint(text: str) -> tuple[str, str]:
-    """Split ``"NODE.PORT"``.
-
-    Raises
-    ------
-    GraphError
-        When ``text`` is not of that form.
-    """
-    if not isinstance(text, str) or text.count(".") != 1:
-        raise GraphError(f"{text!r} is not of the form 'NODE.PORT'")
-    node, port = text.split(".")
-    if not node or not port:
-        raise GraphError(f"{text!r} is not of the form 'NODE.PORT'")
-    return node, port
+_CheckContext = CheckContext  # the old private name
 
 
 class RenderSettings(BaseModel):
@@ -68,33 +57,6 @@ class NodeSpec:
     type: str
     params: dict[str, Any] = field(default_factory=dict)
     editor: dict[str, Any] = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class Link:
-    """A link from an output port to an input port."""
-
-    src: str
-    src_port: str
-    dst: str
-    dst_port: str
-
-    @classmethod
-    def parse(cls, src: str, dst: str) -> "Link":
-        a, ap = parse_endpoint(src)
-        b, bp = parse_endpoint(dst)
-        return cls(a, ap, b, bp)
-
-    @property
-    def from_str(self) -> str:
-        return f"{self.src}.{self.src_port}"
-
-    @property
-    def to_str(self) -> str:
-        return f"{self.dst}.{self.dst_port}"
-
-    def __str__(self) -> str:
-        return f"link {self.from_str!r} -> {self.to_str!r}"
 
 
 def _suggest(word: str, choices) -> str:
@@ -317,7 +279,7 @@ class Graph:
                     problems.append(Problem(f"output {self.output!r}", f"node {onode!r} has no output {oport!r} (outputs: {names})"))
 
         if check_data and not problems:
-            ctx = _CheckContext(self.base_dir)
+            ctx = CheckContext(self.base_dir)
             for nid, cls in classes.items():
                 node = cls(self.nodes[nid].params, nid)
                 for msg in node.check(ctx):
@@ -337,8 +299,6 @@ class Graph:
         The inputs are the values upstream nodes give without a GPU (`Node.inspect`: a
         source's data); a node whose inputs come from elsewhere is told nothing of them.
         """
-        from .node import Node
-
         reg = registry or default_registry()
         nodes = {nid: reg.get(spec.type)(spec.params, nid) for nid, spec in self.nodes.items()}
         inspected: dict[str, dict] = {}
@@ -351,7 +311,7 @@ class Graph:
                 if link.dst != nid:
                     continue
                 if link.src not in inspected:
-                    inspected[link.src] = nodes[link.src].inspect(_CheckContext(self.base_dir, link.src)) or {}
+                    inspected[link.src] = nodes[link.src].inspect(CheckContext(self.base_dir, link.src)) or {}
                 value = inspected[link.src].get(link.src_port)
                 if value is None:
                     continue
@@ -359,7 +319,7 @@ class Graph:
                     inputs.setdefault(link.dst_port, []).append(value)
                 else:
                     inputs[link.dst_port] = value
-            for line in node.notes(_CheckContext(self.base_dir, nid), **inputs):
+            for line in node.notes(CheckContext(self.base_dir, nid), **inputs):
                 lines.append(f"node {nid!r} ({self.nodes[nid].type}): {line}")
         return lines
 
@@ -378,7 +338,10 @@ class Graph:
         a :class:`~inkgraph.rendering.Rendering`: a numpy array that Jupyter shows inline.
         Any node's output can be pulled out with ``output="NODE.PORT"``.
         """
-        from .executor import Executor, FrameRequest
+        from .executor import Executor
+        from .output import render_frame
+        from .planner import FrameRequest
+        from .rendering import Rendering
 
         if self._executor is None:
             self._executor = Executor(self)
@@ -386,10 +349,8 @@ class Graph:
             self._executor.update(self)
         if isinstance(view, dict):
             view = self.view.model_copy(update=view)
-        from .rendering import Rendering
-
         req = FrameRequest.make(self, size=size, view=view, ssaa=ssaa, dpi=dpi)
-        return Rendering(self._executor.render_array(req, output or self.output), dpi=req.dpi)
+        return Rendering(render_frame(self._executor, req, output or self.output), dpi=req.dpi)
 
     @property
     def executor(self):
@@ -413,31 +374,28 @@ class Graph:
 
     # ------------------------------------------------------------- comparison
     def to_dict(self) -> dict:
-        from .graphfile import graph_to_dict
-
-        return graph_to_dict(self)
+        """The JSON document of the graph (params as set, not with defaults filled in)."""
+        doc: dict[str, Any] = {"format_version": FORMAT_VERSION}
+        if self.title:
+            doc["title"] = self.title
+        if self.description:
+            doc["description"] = self.description
+        nodes = []
+        for spec in self.nodes.values():
+            entry: dict[str, Any] = {"id": spec.id, "type": spec.type, "params": spec.params}
+            if spec.editor:
+                entry["editor"] = spec.editor
+            nodes.append(entry)
+        doc["nodes"] = nodes
+        doc["links"] = [{"from": l.from_str, "to": l.to_str} for l in self.links]
+        doc["view"] = self.view.model_dump(mode="json", exclude_defaults=False)
+        doc["output"] = self.output
+        # only the settings the file (or the user) set: new settings don't grow old files
+        doc["settings"] = self.settings.model_dump(mode="json", exclude_unset=True)
+        return json.loads(json.dumps(doc))  # plain JSON types only (tuples become lists)
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Graph) and self.to_dict() == other.to_dict()
 
     def __repr__(self) -> str:
         return f"<Graph {self.title or ''} nodes={len(self.nodes)} links={len(self.links)} output={self.output!r}>"
-
-
-class _CheckContext:
-    """What a node's `check`, `inspect` and `notes` may use: path resolution and a
-    warning naming the node, nothing of the GPU."""
-
-    def __init__(self, base_dir: Optional[Path], node_id: str = ""):
-        self.base_dir = base_dir
-        self.node_id = node_id
-
-    def resolve_path(self, path: str) -> Path:
-        return resolve_path(path, self.base_dir)
-
-    def warn(self, message: str) -> None:
-        import warnings
-
-        from .errors import DataWarning
-
-        warnings.warn(f"node {self.node_id!r}: {message}", DataWarning, stacklevel=2)

@@ -20,15 +20,18 @@ Example
 from __future__ import annotations
 
 import inspect
+import warnings
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from pathlib import Path
+from typing import Any, ClassVar, Optional
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from .errors import ParamError
 from .ports import PORT_TYPES, PortType
+from .resources import resolve_path
 
-__all__ = ["Node", "NodeParams", "Input", "Output"]
+__all__ = ["Node", "NodeParams", "Input", "Output", "CheckContext"]
 
 
 class NodeParams(BaseModel):
@@ -72,6 +75,23 @@ class Output:
     @property
     def port_type(self) -> PortType:
         return PORT_TYPES[self.type]
+
+
+class CheckContext:
+    """What a node's `check`, `cache_token`, `inspect` and `notes` may use: path
+    resolution and a warning naming the node, nothing of the GPU."""
+
+    def __init__(self, base_dir: Optional[Path], node_id: str = ""):
+        self.base_dir = base_dir
+        self.node_id = node_id
+
+    def resolve_path(self, path: str) -> Path:
+        return resolve_path(path, self.base_dir)
+
+    def warn(self, message: str) -> None:
+        from .errors import DataWarning
+
+        warnings.warn(f"node {self.node_id!r}: {message}", DataWarning, stacklevel=2)
 
 
 class Node:
