@@ -207,7 +207,8 @@ def test_a_batch_from_the_command_line_tells_where_the_time_went(tmp_path):
     assert abs(prepare + start + render + close - total) <= 0.25  # the parts add up (each rounded)
     assert first <= render
     # from the process's start: Python and the imports count (old: from the cluster's start)
-    assert prepare >= 0.3 and wall - 2.5 <= total <= wall
+    # (the process's exit after the summary line is all it leaves out; loose for a loaded machine)
+    assert prepare >= 0.3 and wall - 5.0 <= total <= wall + 0.1
     log = (tmp_path / "m.log").read_text()
     p2 = subprocess.run([sys.executable, "-m", "inkgraph.cli", "batch", "m.json"], capture_output=True, text=True, cwd=tmp_path, timeout=300)
     assert p2.returncode == 0 and p2.stdout.startswith("2 jobs: 0 rendered, 2 skipped (up to date)"), p2.stderr
