@@ -188,3 +188,21 @@ def test_the_first_frame_of_a_batch_job_and_of_an_animation_has_its_parallax(wri
     animate_mod.animate(str(mono_path), "wide/", frames=1, turntable=360.0, size="96x80", stereo="anaglyph", eye_separation=0.05, quiet=True)
     (frame,) = sorted((tmp_path / "wide").glob("frame_*.png"))
     assert _parallax(np.asarray(Image.open(frame).convert("RGB"))) < 0.3 * _parallax(expected)
+
+
+def test_the_editors_first_preview_of_an_anaglyph_graph_has_its_parallax(write_graph, tmp_path, gl):
+    """The editor's figure preview is the anaglyph `inkgraph render` writes (it was mono)."""
+    from inkgraph.editor.render_thread import RenderThread
+
+    path = _stereo_ball(write_graph)
+    g = inkgraph.load(path)
+    rt = RenderThread()
+    try:
+        r = rt.wait(rt.submit(g, (96, 80), [g.output, "hatch.ink"]))
+    finally:
+        rt.close()
+    assert not r.errors, r.errors
+    img = r.images[g.output][..., :3]
+    assert _parallax(img) > 3.0
+    assert np.array_equal(img, _cli_render(path, tmp_path / "cli.png"))
+    assert r.images["hatch.ink"].shape == (80, 96, 4)     # other outputs' previews stay mono

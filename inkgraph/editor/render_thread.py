@@ -32,7 +32,7 @@ import numpy as np
 
 from ..errors import GraphError, InkgraphError, InkgraphWarning, Problem
 from ..executor import Executor, FrameCancelled, FrameRequest
-from ..output import downsample, to_image
+from ..output import downsample, render_frame, to_image
 from ..graph import Graph, parse_endpoint
 from ..porttypes import port_type_of
 from ..values import TextureData
@@ -355,12 +355,13 @@ class RenderThread:
             return result
         before = executor.run_counts()
         before_s = {n: st.cpu_time for n, st in executor.stats.items()}
-        frame = FrameRequest(req.size, graph.view, req.ssaa, req.dpi, preview=req.preview)
+        frame = FrameRequest(req.size, graph.view, req.ssaa, req.dpi, stereo=graph.settings.stereo,
+                             eye_separation=graph.settings.eye_separation, preview=req.preview)
         # Nodes warn through the warnings module; only this thread records them
         # (the UI thread does not use catch_warnings), and other warnings pass on.
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", InkgraphWarning)
-            self._render_outputs(runtime, executor, frame, renderable, result)
+            self._render_outputs(runtime, executor, frame, renderable, result, figure=graph.output)
         result.camera = executor.camera_for(frame)
         fresh: dict[str, list[str]] = {}
         for w in caught:
@@ -384,10 +385,16 @@ class RenderThread:
         result.finished_at = time.perf_counter()
         return result
 
-    def _render_outputs(self, runtime, executor, frame, renderable, result) -> None:
+    def _render_outputs(self, runtime, executor, frame, renderable, result, figure=None) -> None:
         req_ssaa = frame.ssaa
         for out in renderable:
             try:
+                if out == figure and frame.stereo == "anaglyph":
+                    # the figure as the graph's settings have it: both eyes, as `inkgraph render` gives them
+                    img = render_frame(executor, frame, out)
+                    result.images[out] = img
+                    result.floats[out] = np.multiply(img, np.float32(1 / 255.0), dtype=np.float32).ravel()
+                    continue
                 value = executor.render(frame, [out])[out]
                 ptype = port_type_of(value)
                 if ptype is not None and ptype.previewable:
