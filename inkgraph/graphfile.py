@@ -160,17 +160,19 @@ class Preset:
 
 
 def presets() -> list[Preset]:
-    """The installed presets, by name; a file that is not a readable graph is left out."""
+    """The installed presets, by name.  One that cannot be read as JSON is listed with
+    the reason as its title (a broken install shows, rather than hides, it)."""
     from .resources import presets_root
 
     out = []
     for p in sorted(presets_root().glob("*" + PRESET_SUFFIX)):
         try:
             doc = json.loads(p.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-            continue
-        if isinstance(doc, dict):
-            out.append(Preset(p.stem, p, str(doc.get("title") or ""), str(doc.get("description") or "")))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+            doc = {"title": f"(cannot read {p}: {e})"}
+        if not isinstance(doc, dict):
+            doc = {"title": f"(not a graph: {p} holds a JSON {type(doc).__name__})"}
+        out.append(Preset(p.stem, p, str(doc.get("title") or ""), str(doc.get("description") or "")))
     return out
 
 

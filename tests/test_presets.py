@@ -183,3 +183,19 @@ def test_help_and_readme_say_how_to_name_a_preset(capsys):
     assert "the name of a preset" in " ".join(out.split())
     readme = " ".join((Path(__file__).resolve().parent.parent / "README.md").read_text().split())
     assert "inkgraph presets" in readme and "inkgraph render fig01_in_situ" in readme
+
+
+def test_a_broken_preset_is_listed_with_the_reason(capsys, tmp_path, monkeypatch):
+    import inkgraph.resources
+
+    (tmp_path / "good.json").write_text(json.dumps({"title": "Good one"}))
+    (tmp_path / "bad.json").write_text("{not json")
+    (tmp_path / "list.json").write_text("[1, 2]")
+    monkeypatch.setattr(inkgraph.resources, "presets_root", lambda: tmp_path)
+    code, out, _ = run_cli(capsys, "presets")
+    assert code == 0
+    assert out.splitlines() == [
+        f"bad   (cannot read {tmp_path / 'bad.json'}: Expecting property name enclosed in double quotes: line 1 column 2 (char 1))",
+        "good  Good one",
+        f"list  (not a graph: {tmp_path / 'list.json'} holds a JSON list)",
+    ]
