@@ -153,19 +153,21 @@ class PlaneMask(Node):
                 prog["u_threshold"].value = iso
                 # each sampler on its own unit even when unused: a sampler2D and a
                 # sampler3D on one unit make the draw an invalid operation
-                _set(prog, "t_segmentation", 1)
-                _set(prog, "t_position", 2)
-                _set(prog, "u_has_segmentation", segmentation is not None)
+                # (set_uniforms skips the ones compiled out, and refuses a name the shader lacks)
+                ctx.gpu.set_uniforms(prog, t_segmentation=1, t_position=2, u_has_segmentation=segmentation is not None,
+                                     u_has_gbuffer=gbuffer is not None)
                 if segmentation is not None:
                     ctx.gpu.uploads.texture3d(segmentation).use(1)
-                    _write(prog, "u_segmentation_from_world", cam.gl(np.linalg.inv(segmentation.affine)))
-                    _set(prog, "u_segmentation_shape", tuple(float(x) for x in segmentation.array.shape[:3]))
-                    _set(prog, "u_gray_threshold", gray)
                     labels = np.zeros(16, "f4")
                     labels[: len(p.gray_labels)] = p.gray_labels
-                    _write(prog, "u_labels", labels.tobytes())
-                    _set(prog, "u_label_count", len(p.gray_labels))
-                _set(prog, "u_has_gbuffer", gbuffer is not None)
+                    ctx.gpu.set_uniforms(
+                        prog,
+                        u_segmentation_from_world=cam.gl(np.linalg.inv(segmentation.affine)),
+                        u_segmentation_shape=tuple(float(x) for x in segmentation.array.shape[:3]),
+                        u_gray_threshold=gray,
+                        u_labels=labels.tobytes(),
+                        u_label_count=len(p.gray_labels),
+                    )
                 if gbuffer is not None:
                     gbuffer.position.use(2)
                 prog["u_planes"].write(equations.tobytes())
@@ -308,13 +310,3 @@ def _clip_ring(ring: np.ndarray, n: np.ndarray, d: float) -> np.ndarray:
             t = s[i] / (s[i] - s[j])
             out.append(ring[i] + t * (ring[j] - ring[i]))
     return np.asarray(out).reshape(-1, 3)
-
-
-def _set(prog, name, value):
-    if name in prog:
-        prog[name].value = value
-
-
-def _write(prog, name, data):
-    if name in prog:
-        prog[name].write(data)

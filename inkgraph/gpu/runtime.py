@@ -19,7 +19,7 @@ from ..errors import GPUError, ShaderError
 from ..resources import shader_root
 from .pool import TexturePool
 from .uploads import UploadCache
-from .shaders import ShaderSource
+from .shaders import ShaderSource, program_label
 
 __all__ = ["GPURuntime", "get_runtime", "GL_REQUIRE"]
 
@@ -66,6 +66,9 @@ class GPURuntime:
         self.uploads = UploadCache(self.ctx)
         self._samplers: dict[tuple[str, bool], moderngl.Sampler] = {}
         self._programs: dict[tuple, moderngl.Program] = {}
+        # program object -> (its source, its label): set_uniforms tells a uniform the
+        # variant compiled out (declared in the source) from one that does not exist
+        self._program_sources: dict[int, tuple[ShaderSource, str]] = {}
         self._shader_roots: list[Path] = [shader_root()]
         self._empty_vao: dict[int, moderngl.VertexArray] = {}
         # A standalone context has no default framebuffer; moderngl re-binds "the
@@ -101,7 +104,8 @@ class GPURuntime:
         Raises
         ------
         ShaderError
-            Naming the shader file and line of the first error.
+            Naming the shader file and line of the first error; or a define the
+            shader never mentions (a misspelt one would fall back to its default).
         """
         defines = dict(defines or {})
         key = (name, tuple(sorted(defines.items())), str(root or ""))
@@ -110,6 +114,8 @@ class GPURuntime:
             return prog
         roots = ([Path(root)] if root else []) + self._shader_roots
         src = ShaderSource.load(name, roots)
+        label = program_label(name, defines)
+        src.check_defines(defines, label)
         stages = src.stages()
         if not stages:
             raise ShaderError(f"{src.name}: no '#if defined VERTEX_SHADER' / FRAGMENT_SHADER / COMPUTE_SHADER section")
@@ -127,16 +133,30 @@ class GPURuntime:
             stage = next((s for s in STAGE_NAMES if STAGE_NAMES[s] in text.lower()), "VERTEX_SHADER")
             raise ShaderError(src.explain(text, stage)) from None
         self._programs[key] = prog
+        self._program_sources[id(prog)] = (src, label)
         return prog
 
-    @staticmethod
-    def set_uniforms(program: moderngl.Program, **values) -> None:
+    def set_uniforms(self, program: moderngl.Program, **values) -> None:
         """Set uniforms by name; bytes are written raw (arrays, matrices).
 
-        Names the compiler optimised away (unused in a specialised variant) are skipped.
+        A uniform the shader declares but this variant compiled out (the compiler drops
+        unused ones) is skipped.
+
+        Raises
+        ------
+        ShaderError
+            For a name the shader file declares nowhere (a misspelt uniform would
+            otherwise be skipped without a word), naming the file, uniform and program;
+            or a program this runtime did not make, whose source it cannot check.
         """
         for name, value in values.items():
             if name not in program:
+                known = self._program_sources.get(id(program))
+                if known is None:
+                    raise ShaderError(f"uniform {name!r} is not active in a program this runtime did not compile; "
+                                      "make programs with GPURuntime.program")
+                src, label = known
+                src.check_uniform(name, label)
                 continue
             if isinstance(value, (bytes, bytearray)):
                 program[name].write(value)
@@ -286,6 +306,7 @@ class GPURuntime:
         for p in self._programs.values():
             p.release()
         self._programs.clear()
+        self._program_sources.clear()
         self._empty_vao.clear()
         self.pool.clear()
         self.uploads.release()
@@ -297,6 +318,7 @@ class GPURuntime:
         for p in self._programs.values():
             p.release()
         self._programs.clear()
+        self._program_sources.clear()
         self._empty_vao.clear()
         self.pool.clear()
         self.uploads.release()

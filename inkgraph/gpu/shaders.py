@@ -1,6 +1,12 @@
 """GLSL loading: one file per program, ``#if defined VERTEX_SHADER`` sections,
 ``#include "lib/x.glsl"`` resolved against the shader roots, and compile errors
 mapped back to the file and line they come from.
+
+Strict about names: a define the source never mentions, or a uniform it never
+declares, is a :class:`ShaderError` naming the file, the name and the program,
+never a silent fallback to an ``#ifndef`` default or a skipped uniform.  A uniform
+that is declared but compiled out of a variant (GLSL drops unused uniforms) is
+allowed: setting it does nothing.
 """
 from __future__ import annotations
 
@@ -10,13 +16,24 @@ from pathlib import Path
 
 from ..errors import ShaderError
 
-__all__ = ["ShaderSource", "STAGES", "GLSL_VERSION"]
+__all__ = ["ShaderSource", "STAGES", "GLSL_VERSION", "program_label"]
 
 GLSL_VERSION = "#version 430 core"
 STAGES = ("VERTEX_SHADER", "GEOMETRY_SHADER", "FRAGMENT_SHADER", "COMPUTE_SHADER")
 _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
 # Mesa: "0:12(5): error: ...", NVIDIA: "0(12) : error ..."
 _ERR = re.compile(r"(?P<src>\d+):(?P<line>\d+)\(\d+\)|(?P<src2>\d+)\((?P<line2>\d+)\)")
+_COMMENTS = re.compile(r"//[^\n]*|/\*.*?\*/", re.S)
+_WORD = re.compile(r"\b[A-Za-z_]\w*\b")
+_DIRECTIVE = re.compile(r"^\s*#\s*(?:if|ifdef|ifndef|elif)\b(.*)$", re.M)
+# "uniform [layout(...)] [precision] TYPE NAME[N] [, NAME2...];" (blocks: "uniform NAME { ... }")
+_UNIFORM = re.compile(r"\buniform\s+(?:layout\s*\([^)]*\)\s*)?(?:(?:lowp|mediump|highp)\s+)?\w+\s+([^;{]+);")
+
+
+def program_label(name: str, defines: dict | None) -> str:
+    """``hatch(LAYERS=2, WOBBLE=1)``: how errors name a program variant."""
+    parts = ", ".join(f"{k}={_glsl_value(v)}" for k, v in sorted((defines or {}).items()))
+    return f"{name}({parts})"
 
 
 @dataclass
@@ -64,6 +81,55 @@ class ShaderSource:
             out.append(self._expand(inc_path, inc, roots, seen, depth + 1))
             out.append(f"#line {lineno + 1} {fid}")
         return "\n".join(out)
+
+    def _code(self) -> str:
+        return _COMMENTS.sub(" ", self.text)
+
+    def names(self) -> set[str]:
+        """Every identifier the source (comments left out) mentions."""
+        return set(_WORD.findall(self._code()))
+
+    def define_names(self) -> list[str]:
+        """The macros the source tests in ``#if``/``#ifdef``/``#ifndef``/``#elif``
+        (the stage macros left out): the defines a program may be given."""
+        found = []
+        for cond in _DIRECTIVE.findall(self._code()):
+            for w in _WORD.findall(cond):
+                if w != "defined" and w not in STAGES and w not in found:
+                    found.append(w)
+        return sorted(found)
+
+    def uniform_names(self) -> set[str]:
+        """The names of every uniform declared anywhere in the source (in any branch)."""
+        out = set()
+        for decl in _UNIFORM.findall(self._code()):
+            for item in decl.split(","):
+                m = _WORD.match(item.strip())
+                if m:
+                    out.add(m.group(0))
+        return out
+
+    def check_defines(self, defines: dict, program: str) -> None:
+        """Raise :class:`ShaderError` for a define the source never mentions.
+
+        Raises
+        ------
+        ShaderError
+            ``hatch.glsl: unknown define 'WOBLE' in program hatch(WOBLE=1); its defines are ...``
+        """
+        names = self.names()
+        for key in sorted(defines):
+            if key not in names:
+                known = ", ".join(self.define_names()) or "none"
+                raise ShaderError(f"{self.name}: unknown define {key!r} in program {program}; its defines are {known}")
+
+    def check_uniform(self, name: str, program: str) -> None:
+        """Raise :class:`ShaderError` unless ``name`` is a uniform the source declares."""
+        if name not in self.uniform_names():
+            raise ShaderError(
+                f"{self.name}: unknown uniform {name!r} in program {program}; it declares "
+                + (", ".join(sorted(self.uniform_names())) or "none")
+            )
 
     def stages(self) -> list[str]:
         return [s for s in STAGES if re.search(rf"defined\s*\(?\s*{s}\b", self.text)]
