@@ -1,6 +1,7 @@
 """`Composite`: context and focus layers into the final RGBA image (paper §3.4, §3.5)."""
 from __future__ import annotations
 
+import contextlib
 from typing import Literal
 
 import numpy as np
@@ -24,6 +25,9 @@ class Composite(Node):
     hidden, paper §3.4) or drawn see-through (paper Fig. 10).  ``style`` de-emphasises
     the context (paper §3.5): ``screen`` draws context marks in gray and fibers in
     black; ``print`` draws everything pure black on white; ``custom`` uses ``ink``.
+    In print style a supersampled figure is made black and white per output pixel
+    (by its mean, ink below half), so its resolve holds no gray either: lines thinned
+    by a halo below half an output pixel are shortened, not grayed.
     """
 
     category = "Output"
@@ -66,7 +70,22 @@ class Composite(Node):
         sources = list(layers) + cut_ink + [x for x in (cut, fibers) if x is not None]
         cam = next((l.camera for l in sources if l.camera is not None), ctx.camera)
         size = cam.size if cam is not None else ctx.size
-        img = ctx.texture(size, 4, "f1")
+        binary = p.style == "print"
+        factor = int(ctx.frame.ssaa) if binary else 1   # print: output pixels to make black or white
+        out = ctx.texture(size, 4, "f1")
+        with contextlib.ExitStack() as stack:
+            img = out if factor == 1 else stack.enter_context(ctx.scratch(size, 4, "f1"))
+            self._compose(ctx, img, size, cam, layers, cut, cut_ink, fibers, fiber_depth, gbuffer)
+            if factor > 1:
+                prog = ctx.program("composite_print", {"FACTOR": factor})
+                with ctx.target([out]), ctx.gpu.sampling((0, img, "nearest")):
+                    ctx.gpu.set_uniforms(prog, t_image=0, u_ink=(0.0, 0.0, 0.0), u_paper=tuple(p.paper))
+                    ctx.gpu.draw_fullscreen(prog)
+        return {"image": TextureData(out, cam)}
+
+    def _compose(self, ctx, img, size, cam, layers, cut, cut_ink, fibers, fiber_depth, gbuffer) -> None:
+        """The context pass and the fibers over it, into ``img``."""
+        p = self.params
         binary = p.style == "print"
         for name, group in (("layers", layers), ("cut_ink", cut_ink)):
             if len(group) > MAX_LAYERS:
@@ -121,5 +140,4 @@ class Composite(Node):
                 )
                 # only covered pixels change (the shader discards the rest)
                 ctx.gpu.draw_fullscreen(fprog, resize_region(fibers.region, fibers.texture.size, size))
-        return {"image": TextureData(img, cam)}
 

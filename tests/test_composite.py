@@ -191,3 +191,21 @@ def test_fig14_keeps_its_hatching_where_the_tract_runs_hidden(gl):
     assert (plain[behind] < 128).sum() > 300               # hatching over the hidden tract
     assert np.array_equal(haloed[behind], plain[behind])   # untouched by the halo: no ghost
     assert (haloed[front] < 128).sum() < (plain[front] < 128).sum() - 20     # thinned beside the visible tract
+
+
+def test_a_supersampled_print_figure_is_black_and_white_without_a_threshold(gl):
+    """Print style holds no gray after the resolve, with or without settings.threshold:
+    the lines a halo thins below half an output pixel are shortened, not grayed."""
+    import inkgraph
+    from inkgraph.resources import presets_root
+
+    g = inkgraph.load(presets_root() / "fig11b_print.json")     # its hatching: halo_thin 0.9
+    assert g.nodes["hatch"].params["halo_thin"] == 0.9
+    with_threshold = np.asarray(g.render(size=(200, 200), ssaa=2))
+    g.set_param("settings.threshold", None)
+    img = np.asarray(g.render(size=(200, 200), ssaa=2))
+    assert set(np.unique(img[..., :3])) == {0, 255}                 # was 0..255: gray edges and ghosts
+    assert np.array_equal(img, with_threshold)                      # the threshold 0.5 had it so
+    g.set_param("hatch.halo_thin", 0.0)
+    unthinned = np.asarray(g.render(size=(200, 200), ssaa=2))
+    assert (img[..., 0] == 0).sum() < (unthinned[..., 0] == 0).sum() - 20   # the halo still takes ink away
