@@ -325,7 +325,7 @@ def _parser() -> argparse.ArgumentParser:
         sp.add_argument("--eye-separation", type=float, metavar="MM",
                         help="stereo: distance between the eyes in mm (default: the graph's settings; 0 = 1/30 of the viewing distance)")
         sp.add_argument("--max-tile", type=int, metavar="N", help="render in tiles of at most N framebuffer pixels a side")
-        sp.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE", help="override a parameter or view.KEY (repeatable; JSON values)")
+        sp.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE", help="override a parameter, view.KEY or settings.KEY (repeatable; JSON values)")
 
     r = sub.add_parser("render", help="render a graph to PNG or TIFF")
     r.add_argument("graph", help=_GRAPH_HELP)
