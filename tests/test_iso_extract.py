@@ -1,15 +1,19 @@
-"""IsoExtract: the compute-shader and scikit-image paths agree."""
+"""IsoExtract: the compute-shader and scikit-image paths agree (surface, area, outward
+normals), and the marching-cubes table is complete and symmetric."""
 from __future__ import annotations
+
+import itertools
 
 import nibabel as nib
 import numpy as np
 import pytest
+from scipy.ndimage import map_coordinates
 from scipy.spatial import cKDTree
 
 from inkgraph import testing
 from inkgraph.nodes import IsoExtract, VolumeSource
 from inkgraph.nodes.iso_extract import prefers_gpu
-from inkgraph.nodes.mc_tables import triangle_counts, triangle_table
+from inkgraph.nodes.mc_tables import CORNERS, EDGES, triangle_counts, triangle_table
 from inkgraph.resources import data_root
 
 from conftest import sphere_volume
@@ -29,11 +33,41 @@ def _compare(vol, threshold, voxel):
     ref = np.concatenate([tris["cpu"][:, :, :3].reshape(-1, 3), tris["cpu"][:, :, :3].mean(1)])
     d = cKDTree(ref).query(tris["gpu"][:, :, :3].reshape(-1, 3))[0]
     assert d.mean() < 0.5 * voxel
-    # normals agree in direction (both outward)
-    n_gpu = tris["gpu"][:, :, 3:].reshape(-1, 3)
-    assert np.isfinite(n_gpu).all()
+    # normals: finite, unit, pointing outward (from the inside, above the threshold, to
+    # the outside) on both paths, and the same direction at the same place
+    normals = {}
+    for b, t in tris.items():
+        pts, nrm = t[:, :, :3].reshape(-1, 3), t[:, :, 3:].reshape(-1, 3)
+        assert np.isfinite(nrm).all()
+        length = np.linalg.norm(nrm, axis=1)
+        assert np.allclose(length, 1.0, atol=1e-3), (b, length.min(), length.max())
+        inner, outer = _sample(vol, pts - 0.5 * voxel * nrm), _sample(vol, pts + 0.5 * voxel * nrm)
+        assert (inner > outer).mean() > 0.97, (b, (inner > outer).mean())
+        normals[b] = (pts, nrm)
+    (p_cpu, n_cpu), (p_gpu, n_gpu) = normals["cpu"], normals["gpu"]
+    nearest = cKDTree(p_cpu).query(p_gpu)[1]
+    agree = (n_gpu * n_cpu[nearest]).sum(1)
+    assert np.median(agree) > 0.98 and (agree > 0.7).mean() > 0.95, (np.median(agree), (agree > 0.7).mean())
     np.testing.assert_allclose(meshes["gpu"].bounds, meshes["cpu"].bounds, atol=2 * voxel)
     return meshes
+
+
+def _sample(vol, points: np.ndarray) -> np.ndarray:
+    """Trilinear values of ``vol`` at world points ``(N, 3)`` mm."""
+    ijk = np.linalg.inv(vol.affine) @ np.c_[points, np.ones(len(points))].T
+    return map_coordinates(np.asarray(vol.array, np.float32), ijk[:3], order=1, mode="nearest")
+
+
+def _rotations() -> list[np.ndarray]:
+    """The cube's 24 rotations, as integer matrices."""
+    out = []
+    for perm in itertools.permutations(range(3)):
+        for signs in itertools.product((1, -1), repeat=3):
+            r = np.zeros((3, 3), int)
+            r[range(3), perm] = signs
+            if round(np.linalg.det(r)) == 1:
+                out.append(r)
+    return out
 
 
 def test_the_table_is_complete_and_symmetric():
@@ -41,6 +75,24 @@ def test_the_table_is_complete_and_symmetric():
     assert n[0] == n[255] == 0 and n.max() <= 5
     assert (n[1:255] > 0).all()
     assert ((t >= -1) & (t < 12)).all()
+    cut = [set(row[row >= 0].tolist()) for row in t]
+    for case in range(256):
+        inside = [(case >> i) & 1 for i in range(8)]
+        # exactly the edges whose corners lie on different sides are cut...
+        assert cut[case] == {e for e, (a, b) in enumerate(EDGES) if inside[a] != inside[b]}, case
+        # ...so a case and its complement (inside and outside swapped) cut the same edges
+        assert cut[case] == cut[255 - case]
+    # rotating the cube rotates its case: the same number of triangles on the rotated edges
+    corner = {tuple(c): i for i, c in enumerate(CORNERS.tolist())}
+    edge = {frozenset(e): i for i, e in enumerate(EDGES)}
+    rotations = _rotations()
+    assert len(rotations) == 24
+    for r in rotations:
+        cmap = [corner[tuple((r @ (2 * c - 1) + 1) // 2)] for c in CORNERS]
+        emap = [edge[frozenset((cmap[a], cmap[b]))] for a, b in EDGES]
+        for case in range(256):
+            turned = sum(1 << cmap[i] for i in range(8) if (case >> i) & 1)
+            assert n[turned] == n[case] and cut[turned] == {emap[e] for e in cut[case]}, (case, turned)
 
 
 def test_gpu_and_cpu_agree_on_a_sphere(gl, tmp_path):

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import select
 import signal
 import subprocess
 import sys
@@ -39,44 +40,71 @@ def test_gl_out_of_memory_mid_render_is_a_clear_error(write_graph, gl, monkeypat
     assert "Traceback" not in err and not out.exists()
 
 
+def _kill_during_second(cmd: list[str], cwd: Path, fraction: float) -> list[str]:
+    """Run a child that announces ``start N`` / ``done N SECONDS`` around each write;
+    after its first complete write, SIGKILL it ``fraction`` of that write's duration
+    into the second.  Returns the lines it printed; fails unless the kill landed inside
+    the second write (started, not done)."""
+    p = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, text=True, bufsize=1)
+    lines: list[str] = []
+    try:
+        deadline = time.monotonic() + 120
+        while not any(l.startswith("start 2") for l in lines):
+            ready, _, _ = select.select([p.stdout], [], [], max(0.0, deadline - time.monotonic()))
+            line = p.stdout.readline() if ready else ""
+            assert line, f"the child stopped or hung before its second write: {lines}"
+            lines.append(line.strip())
+        first = float(next(l for l in lines if l.startswith("done 1")).split()[2])
+        time.sleep(fraction * first)
+    finally:
+        p.send_signal(signal.SIGKILL)
+        rest = p.communicate()[0]
+    lines += rest.split()
+    assert "done 1" in " ".join(lines) and not any(l.startswith("done 2") for l in lines), lines
+    return lines
+
+
+# two different incompressible images, written in turn: a slow write, and the old and
+# the new file can be told apart
 _WRITER = """
-import sys, numpy as np
+import sys, time, numpy as np
 from inkgraph.imageio import write_image
-rng = np.random.default_rng(int(sys.argv[2]))
-img = rng.integers(0, 255, (3000, 3000, 3), dtype=np.uint8)   # incompressible: a slow write
-while True:
-    write_image(sys.argv[1], img)
+imgs = [np.random.default_rng(s).integers(0, 255, (2000, 2000, 3), dtype=np.uint8) for s in (1, 2)]
+for k in range(1, 1000):
+    print("start", k, flush=True)
+    t = time.perf_counter()
+    write_image(sys.argv[1], imgs[k % 2])
+    print("done", k, time.perf_counter() - t, flush=True)
 """
 
 
-@pytest.mark.parametrize("delay", [0.3, 0.8, 1.5])
-def test_a_write_killed_at_any_moment_leaves_the_old_or_the_new_file(tmp_path, delay):
+@pytest.mark.parametrize("fraction", [0.1, 0.4, 0.7])
+def test_a_write_killed_midway_leaves_the_old_file_complete(tmp_path, fraction):
     target = tmp_path / "figure.png"
     Image.fromarray(np.zeros((10, 10, 3), np.uint8)).save(target)
-    p = subprocess.Popen([sys.executable, "-c", _WRITER, str(target), "1"], cwd=tmp_path)
-    time.sleep(delay)
-    p.send_signal(signal.SIGKILL)
-    p.wait()
+    _kill_during_second([sys.executable, "-c", _WRITER, str(target)], tmp_path, fraction)
     with Image.open(target) as im:
-        im.load()                                  # a complete image, never a truncated one
-        assert im.size in ((10, 10), (3000, 3000))
+        got = np.asarray(im.convert("RGB"))        # decodes to the end: not truncated
+    # the first write (image 1) is complete; the second, killed midway, left no trace
+    first = np.random.default_rng(2).integers(0, 255, (2000, 2000, 3), dtype=np.uint8)
+    assert np.array_equal(got, first)
 
 
-def test_a_graph_save_killed_midway_leaves_a_valid_graph(tmp_path):
+def test_a_graph_save_killed_midway_leaves_the_old_graph(tmp_path):
     target = tmp_path / "g.json"
-    doc = ball_graph()
-    target.write_text(json.dumps(doc))
+    target.write_text(json.dumps(ball_graph()))
     code = (
-        "import sys, inkgraph\n"
+        "import sys, time, inkgraph\n"
         "g = inkgraph.load(sys.argv[1])\n"
-        "for i in range(400):\n"
-        "    g.add_node(f'n{i}', 'GBuffer', {}, pos=[i, i])\n"
-        "while True:\n"
+        "for i in range(6000):\n"
+        "    g.add_node(f'n{i}', 'GBuffer', {}, pos=[i, i], note='x' * 200)\n"
+        "for k in range(1, 1000):\n"
+        "    g.add_node(f'extra{k}', 'GBuffer', {})\n"
+        "    print('start', k, flush=True)\n"
+        "    t = time.perf_counter()\n"
         "    inkgraph.save(g, sys.argv[1])\n"
+        "    print('done', k, time.perf_counter() - t, flush=True)\n"
     )
-    p = subprocess.Popen([sys.executable, "-c", code, str(target)], cwd=tmp_path)
-    time.sleep(1.5)
-    p.send_signal(signal.SIGKILL)
-    p.wait()
-    g = inkgraph.load(target)                      # parses: old or complete new
-    assert len(g.nodes) in (6, 406)
+    _kill_during_second([sys.executable, "-c", code, str(target)], tmp_path, 0.5)
+    g = inkgraph.load(target)                      # parses: the first save, complete
+    assert len(g.nodes) == 6 + 6000 + 1 and "extra1" in g.nodes and "extra2" not in g.nodes
