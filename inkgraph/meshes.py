@@ -5,7 +5,7 @@ import numpy as np
 
 from .ports import MeshData, StreamlinesData
 
-__all__ = ["marching_cubes_world", "vertex_normals", "mesh_to_gpu", "hull_points", "winding", "streamlines_to_gpu", "add_preview_lod"]
+__all__ = ["marching_cubes_world", "vertex_normals", "mesh_to_gpu", "hull_points", "winding", "upload_streamlines", "add_preview_lod"]
 
 
 def marching_cubes_world(array: np.ndarray, affine: np.ndarray, level: float, step: int = 1):
@@ -96,15 +96,24 @@ def hull_points(verts: np.ndarray) -> np.ndarray | None:
         return None
 
 
-def streamlines_to_gpu(ctx, lines: StreamlinesData) -> StreamlinesData:
-    """Upload points and segment starts for vertex pulling, in `StreamlinesData.preview_order`.
+def upload_streamlines(gl, lines: StreamlinesData) -> tuple:
+    """Points and segment starts of ``lines`` as two buffers of the moderngl context ``gl``.
 
-    The GPU copy holds the streamlines one after the other in that fixed shuffle, points
-    and segments alike, so a preview's prefix of whole streamlines reads one contiguous
-    stretch of memory (scattered reads over a million streamlines' points cost a CPU
-    rasteriser more than drawing them).  ``ctx`` is a RunContext (or anything with its
-    ``buffer``); returns a copy of ``lines`` (CPU arrays in the file's order) with
-    ``buffer``, ``segments``, ``n_segments`` and ``segment_cuts`` set.
+    The copy holds the streamlines one after the other in `StreamlinesData.preview_order`,
+    points and segments alike, so a preview's prefix of whole streamlines reads one
+    contiguous stretch of memory (scattered reads over a million streamlines' points cost
+    a CPU rasteriser more than drawing them).  For the runtime's upload cache
+    (`inkgraph.gpu.uploads.UploadCache.streamlines`), which owns and releases them.
+
+    Returns
+    -------
+    points : moderngl.Buffer
+        float32 xyz, tightly packed (one zero point when there are none).
+    segments : moderngl.Buffer
+        uint32 index into ``points`` of the first point of every segment, streamline by
+        streamline (`StreamlinesData.segment_cuts` counts them).
+    nbytes : int
+        The two buffers' size.
     """
     order = lines.preview_order()
     lengths = lines.lengths[order].astype(np.int64)
@@ -116,11 +125,14 @@ def streamlines_to_gpu(ctx, lines: StreamlinesData) -> StreamlinesData:
         del src
     else:
         pts = np.zeros((1, 3), np.float32)
-    buf = ctx.buffer(pts.tobytes())
-    starts, cuts = StreamlinesData(pts[:total], offsets, lengths).segment_starts()
-    del pts
-    seg = ctx.buffer(starts.tobytes() if len(starts) else np.zeros(1, np.uint32).tobytes())
-    return StreamlinesData(lines.points, lines.offsets, lines.lengths, buf, lines.source, seg, len(starts), cuts)
+    buf = gl.buffer(pts.tobytes())
+    nbytes = pts.nbytes
+    del pts   # a million streamlines' points: gone before the segment starts are made
+    starts, _ = StreamlinesData(np.zeros((0, 3), np.float32), offsets, lengths).segment_starts()
+    if not len(starts):
+        starts = np.zeros(1, np.uint32)
+    seg = gl.buffer(starts.tobytes())
+    return buf, seg, nbytes + starts.nbytes
 
 
 def add_preview_lod(ctx, mesh: MeshData, array: np.ndarray, affine: np.ndarray, level: float, budget: int) -> MeshData:

@@ -239,7 +239,7 @@ _BUILTIN = (
     PortType("Mesh", MeshData, "A GPU triangle mesh (indexed or soup) in world millimetres.", color=(255, 158, 64),
              pin_shape="triangle", summarizer=_mesh_summary),
     PortType("Streamlines", StreamlinesData, "Polylines (fiber tracts) in world millimetres.", color=(96, 214, 120),
-             pin_shape="triangle", summarizer=_streamlines_summary),
+             pin_shape="triangle", summarizer=_streamlines_summary, crosses_processes=True),
     PortType("GBuffer", GBufferData, "32-bit float world positions, normals, depth and object ids of one view.",
              color=(84, 164, 255), pin_shape="quad", summarizer=_gbuffer_summary, previewer=_image_preview),
     _TEXTURE,

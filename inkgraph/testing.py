@@ -15,7 +15,7 @@ import numpy as np
 from .camera import make_camera
 from .executor import FrameRequest, RunContext, _release_owned
 from .gpu.runtime import GPURuntime, get_runtime
-from .meshes import mesh_to_gpu, streamlines_to_gpu
+from .meshes import mesh_to_gpu
 from .node import Node
 from .ports import Camera, MeshData, StreamlinesData, TextureData
 from .view import View
@@ -45,14 +45,11 @@ def make_mesh(verts: np.ndarray, faces: np.ndarray, normals: np.ndarray | None =
 
 
 def make_streamlines(lines: list) -> StreamlinesData:
-    """Upload polylines (each an ``(n, 3)`` array, world mm) for FiberRender (kept until `release_all`)."""
+    """Polylines (each an ``(n, 3)`` array, world mm) as a Streamlines value for FiberRender
+    (plain numpy: the runtime uploads it when a node draws it)."""
     pts = np.concatenate([np.asarray(l, np.float32).reshape(-1, 3) for l in lines]) if lines else np.zeros((0, 3), np.float32)
     lengths = np.array([len(l) for l in lines], np.int64)
-    offsets = StreamlinesData.offsets_of(lengths)
-    ctx = _Ctx(None)
-    out = streamlines_to_gpu(ctx, StreamlinesData(pts, offsets, lengths))
-    _OWNED.extend(ctx._owned)
-    return out
+    return StreamlinesData(pts, StreamlinesData.offsets_of(lengths), lengths)
 
 
 def quad(center=(0.0, 0.0, 0.0), normal=(-1.0, 0.0, 0.0), half: float = 50.0, object_id: int = 1) -> MeshData:

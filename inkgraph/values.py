@@ -290,36 +290,50 @@ class MeshData:
 
 @dataclass
 class StreamlinesData:
-    """Polylines in world RAS millimetres, with their points on the GPU.
+    """Polylines in world RAS millimetres (plain numpy: the GPU copy, points and segment
+    starts in the order of `preview_order`, is the runtime's, see
+    `inkgraph.gpu.uploads.UploadCache.streamlines`).
 
     Attributes
     ----------
     points : (N, 3) float32 ndarray
-        All points, streamline after streamline (kept: streamlines are CPU-born).
+        All points, streamline after streamline.
     offsets : (S,) int64 ndarray
         Index of each streamline's first point.
     lengths : (S,) int64 ndarray
         Number of points of each streamline.
-    buffer : moderngl.Buffer or None
-        ``points`` uploaded once (float32 xyz, tightly packed), for vertex pulling.
-    segments : moderngl.Buffer or None
-        uint32 index into ``buffer`` of the first point of every segment (a point and
-        the next one of the same streamline), uploaded once.  The GPU copies hold the
-        streamlines in the order of `preview_order` (see `inkgraph.meshes.streamlines_to_gpu`).
-    n_segments : int
-    segment_cuts : (S,) int64 ndarray or None
-        Segments in ``segments`` up to and including each streamline of that order, so
-        that a prefix of the buffer holding whole streamlines can be drawn.
+    source : str
+        Where it came from (a file path), for messages.
     """
 
     points: np.ndarray
     offsets: np.ndarray
     lengths: np.ndarray
-    buffer: Any = None
     source: str = ""
-    segments: Any = None
-    n_segments: int = 0
-    segment_cuts: Any = None
+    version: int = field(default=0, compare=False)
+
+    def modified(self) -> None:
+        """Say that the arrays were changed in place: the GPU copy is made afresh."""
+        self.version += 1
+
+    @property
+    def segment_cuts(self) -> np.ndarray:
+        """``(S,)`` int64: segments up to and including each streamline of `preview_order`,
+        so that a prefix of the GPU copy holding whole streamlines can be drawn.
+        Computed once (the derived-data cache)."""
+        from .derived import derived_cache
+
+        def cuts():
+            counts = np.maximum(self.lengths[self.preview_order()].astype(np.int64) - 1, 0)
+            return np.cumsum(counts).astype(np.int64)
+
+        return derived_cache().get(self, "segment cuts", cuts)
+
+    @property
+    def n_segments(self) -> int:
+        """Segments (a point and the next one of the same streamline) in all streamlines."""
+        cuts = self.segment_cuts
+        return int(cuts[-1]) if len(cuts) else 0
 
     @staticmethod
     def offsets_of(lengths: np.ndarray) -> np.ndarray:

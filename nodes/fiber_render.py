@@ -44,11 +44,11 @@ class FiberRender(Node):
     def drawn_segments(self, streamlines, preview: bool) -> int:
         """Segments this frame draws: all, or in a preview the whole streamlines within budget.
 
-        The segment buffer is ordered streamline by streamline in a fixed shuffle
+        The GPU copy's segments are ordered streamline by streamline in a fixed shuffle
         (`StreamlinesData.preview_order`), so a prefix is an even subset.
         """
         n, budget = streamlines.n_segments, self.params.lod_segments
-        if not preview or budget == 0 or n <= budget or streamlines.segment_cuts is None:
+        if not preview or budget == 0 or n <= budget:
             return n
         k = int(np.searchsorted(streamlines.segment_cuts, budget, side="right"))
         return int(streamlines.segment_cuts[k - 1]) if k else 0
@@ -78,8 +78,9 @@ class FiberRender(Node):
                     u_core=p.core,
                     u_halo_depth=p.halo_depth,
                 )
-                streamlines.buffer.bind_to_storage_buffer(0)
-                streamlines.segments.bind_to_storage_buffer(1)
+                gpu = ctx.gpu.uploads.streamlines(streamlines)   # uploaded once per context
+                gpu.points.bind_to_storage_buffer(0)
+                gpu.segments.bind_to_storage_buffer(1)
                 ctx.ctx.enable(moderngl.DEPTH_TEST)
                 ctx.ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
                 ctx.gpu.fullscreen(prog).render(moderngl.TRIANGLES, vertices=6 * self.drawn_segments(streamlines, ctx.preview))

@@ -4,7 +4,6 @@ from __future__ import annotations
 from pydantic import Field
 
 from inkgraph.errors import DataError
-from inkgraph.meshes import streamlines_to_gpu
 from inkgraph.node import Node, NodeParams, Output
 from inkgraph.readers import WrongKindError, file_token, read_streamlines
 
@@ -16,11 +15,12 @@ __all__ = ["StreamlinesSource"]
 class StreamlinesSource(Node):
     """Read streamlines (TrackVis .trk, MRtrix .tck, TRX .trx, VTK .vtk lines) in world RAS millimetres.
 
-    The points are uploaded to the GPU once; they stay there for every frame.
+    The value is plain numpy; the runtime uploads it once per GL context when FiberRender
+    draws it, and keeps it for every frame.
     """
 
     category = "Sources"
-    outputs = {"streamlines": Output("Streamlines", "Polylines in world mm, points on the GPU.")}
+    outputs = {"streamlines": Output("Streamlines", "Polylines in world mm.")}
 
     class Params(NodeParams):
         path: str = Field("builtin:bundles/all_bundles.trx", min_length=1, description="A .trk, .tck, .trx or .vtk (poly data lines) file.", json_schema_extra={"format": "path", "file_kinds": "streamlines"})
@@ -42,4 +42,4 @@ class StreamlinesSource(Node):
         return file_token(ctx.resolve_path(self.params.path))
 
     def run(self, ctx):
-        return {"streamlines": streamlines_to_gpu(ctx, self._read(ctx))}
+        return {"streamlines": self._read(ctx)}

@@ -91,8 +91,10 @@ def test_the_gpu_copy_holds_whole_streamlines_one_after_the_other_in_the_shuffle
     rng = np.random.default_rng(5)
     lines = [rng.normal(size=(int(n), 3)) * 10 for n in rng.integers(1, 6, 25)]
     s = _lines(lines)
-    pts = np.frombuffer(s.buffer.read(), np.float32).reshape(-1, 3)
-    seg = np.frombuffer(s.segments.read(), np.uint32)[: s.n_segments]
+    gpu = gl.uploads.streamlines(s)
+    assert gl.uploads.streamlines(s) is gpu                                # uploaded once per context
+    pts = np.frombuffer(gpu.points.read(), np.float32).reshape(-1, 3)
+    seg = np.frombuffer(gpu.segments.read(), np.uint32)[: s.n_segments]
     order = s.preview_order()
     expected = np.concatenate([np.asarray(lines[j], np.float32) for j in order])
     assert np.array_equal(pts[: len(expected)], expected)                  # points in the shuffle's order

@@ -24,7 +24,7 @@ def test_every_builtin_type_declares_what_the_editor_and_batch_need():
     # the editor's colours, one per type, no two alike
     assert len({port_type(n).color for n in names}) == len(names)
     assert [n for n in names if port_type(n).previewable] and not port_type("Mesh").previewable
-    assert {n for n in names if port_type(n).crosses_processes} == {"Volume", "Planes"}
+    assert {n for n in names if port_type(n).crosses_processes} == {"Volume", "Streamlines", "Planes"}
 
 
 def test_subtypes_fit_supertype_inputs_only():

@@ -42,7 +42,8 @@ def test_streamline_formats_read_in_world_mm(tmp_path, fmt, gl):
     # TRX stores positions as float16 by default
     np.testing.assert_allclose(s.points, np.concatenate(lines), atol=0.02 if fmt == "trx" else 1e-4)
     out = testing.run_node(StreamlinesSource({"path": str(path)}))
-    assert out["streamlines"].buffer.size == s.points.nbytes
+    assert out["streamlines"] is s                        # the read value itself: plain numpy
+    assert testing.runtime().uploads.streamlines(s).points.size == s.points.nbytes   # its GPU copy
 
 
 def test_bundled_bundles_read():

@@ -12,7 +12,8 @@ released
 
 - when its value is garbage-collected (a weakref finalizer queues it),
 - when no frame has used it for ``idle_frames`` frames (a smoothing slider's old
-  positions, whose smoothed copies a cache still keeps on the CPU), or
+  positions, whose smoothed copies a cache still keeps on the CPU; a tractogram's
+  copy, a second's work to remake, is exempt), or
 - when the budget evicts it,
 
 always on the context's own thread: a finalizer may run on any thread, so it only
@@ -31,11 +32,32 @@ from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["UploadCache", "DEFAULT_UPLOAD_BUDGET"]
+__all__ = ["UploadCache", "StreamlineBuffers", "DEFAULT_UPLOAD_BUDGET"]
 
 #: Default budget in bytes (``$INKGRAPH_UPLOAD_MB`` overrides it).  On a software
 #: rasteriser (llvmpipe) textures live in the process's own memory.
 DEFAULT_UPLOAD_BUDGET = 512 * 2**20
+
+
+class StreamlineBuffers:
+    """The GPU copy of a `StreamlinesData`, for vertex pulling.
+
+    Attributes
+    ----------
+    points : moderngl.Buffer
+        float32 xyz, streamline after streamline in `StreamlinesData.preview_order`.
+    segments : moderngl.Buffer
+        uint32 index into ``points`` of each segment's first point, in the same order
+        (`StreamlinesData.segment_cuts` counts them per streamline).
+    """
+
+    def __init__(self, points, segments):
+        self.points = points
+        self.segments = segments
+
+    def release(self) -> None:
+        self.points.release()
+        self.segments.release()
 
 
 class UploadCache:
@@ -72,10 +94,12 @@ class UploadCache:
         self.uploads = 0
 
     # ------------------------------------------------------------- lookups
-    def get(self, value: Any, kind: str, make: Callable[[], tuple[Any, int]]) -> Any:
+    def get(self, value: Any, kind: str, make: Callable[[], tuple[Any, int]], keep_idle: bool = False) -> Any:
         """The GL object ``make()`` builds from ``value`` for ``kind``, built once.
 
-        ``make`` returns ``(gl_object, nbytes)``.
+        ``make`` returns ``(gl_object, nbytes)``; the object needs a ``release()``.
+        ``value`` must take weak references.  ``keep_idle``: not released for going
+        unused (only with its value, or by the budget).
         """
         key = (id(value), getattr(value, "version", 0), kind)
         with self._lock:
@@ -88,7 +112,8 @@ class UploadCache:
             with self._lock:
                 if key in self._entries:
                     self._entries.move_to_end(key)
-                    self._last_used[key] = self._frame
+                    if key in self._last_used:
+                        self._last_used[key] = self._frame
             return hit[0]
         obj, nbytes = make()
         with self._lock:
@@ -96,7 +121,8 @@ class UploadCache:
             if id(value) not in self._finalizers:
                 self._finalizers[id(value)] = weakref.finalize(value, self._dead.append, id(value))
             self._entries[key] = (obj, int(nbytes))
-            self._last_used[key] = self._frame
+            if not keep_idle:
+                self._last_used[key] = self._frame
             self.nbytes += int(nbytes)
             while self.nbytes > self.budget and len(self._entries) > 1:
                 self._retire(next(iter(self._entries)), self._retired)
@@ -118,6 +144,18 @@ class UploadCache:
             return tex, data.nbytes
 
         return self.get(volume, "texture3d", make)
+
+    def streamlines(self, lines) -> StreamlineBuffers:
+        """``lines`` (a `StreamlinesData`) as points and segment-start buffers, in
+        `StreamlinesData.preview_order` (see `inkgraph.meshes.upload_streamlines`)."""
+
+        def make():
+            from ..meshes import upload_streamlines
+
+            points, segments, nbytes = upload_streamlines(self.ctx, lines)
+            return StreamlineBuffers(points, segments), nbytes
+
+        return self.get(lines, "streamlines", make, keep_idle=True)
 
     # ------------------------------------------------------------ releases
     def forget(self, value: Any) -> None:

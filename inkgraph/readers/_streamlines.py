@@ -38,4 +38,4 @@ def streamlines_data(path: Path, points: np.ndarray, lengths: np.ndarray) -> Str
         offsets = StreamlinesData.offsets_of(lengths)
     if len(lengths) == 0:
         warnings.warn(f"{path}: holds no streamlines", DataWarning, stacklevel=4)
-    return StreamlinesData(np.ascontiguousarray(points), offsets, lengths, None, str(path))
+    return StreamlinesData(np.ascontiguousarray(points), offsets, lengths, source=str(path))

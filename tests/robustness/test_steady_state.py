@@ -76,6 +76,7 @@ _KNOBS = [
 
 def test_parameter_changes_release_their_uploads_and_smoothed_copies(write_graph, gl):
     g = inkgraph.load(write_graph(_cut_graph()))
+    gl.uploads.release()        # other tests' uploads on this shared runtime: made again if needed
     g.render()
     first = np.asarray(g.render())
     assert (first[..., 0] == 255).any() and (first[..., 0] < 128).any()     # the cut face and some ink
@@ -87,8 +88,7 @@ def test_parameter_changes_release_their_uploads_and_smoothed_copies(write_graph
         if i + 1 == 10:
             census = g.executor.gl_objects()
     end = g.executor.gl_objects()
-    # the cut's smoothed copies of the last few frames are uploaded, no more (other
-    # tests' uploads on this shared runtime went idle within the first 10 frames)
+    # the cut's smoothed copies of the last few frames are uploaded, no more
     assert end == census, (census, end)
     assert 1 <= end["uploads"] <= 3, end
     # every cached smoothed copy is one of the values the knobs take, well under the budget
