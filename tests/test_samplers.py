@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import moderngl
 import numpy as np
+import pytest
 
-from inkgraph import testing
+from inkgraph import GPUError, testing
 from inkgraph.nodes import Composite, GBuffer, Halo, HatchLayer
 
 _PROBE = (
@@ -45,6 +46,8 @@ def test_a_sampler_decides_the_filter_for_its_draw_only(gl, tmp_path):
     finally:
         gl.pool.release(tex)
     assert gl.sampler("linear") is gl.sampler("linear")          # made once per context
+    with pytest.raises(GPUError, match="^sampler filter 'cubic': must be one of nearest, linear$"):
+        gl.sampler("cubic")
 
 
 def _scene():

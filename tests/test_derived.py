@@ -1,0 +1,71 @@
+"""The derived-data cache: a byte budget, least recently used out, entries gone with
+their owner (GL-free)."""
+from __future__ import annotations
+
+import gc
+import weakref
+
+import numpy as np
+
+from inkgraph.derived import DerivedCache, nbytes_of
+from inkgraph.values import VolumeData
+
+
+def _vol(n=4) -> VolumeData:
+    return VolumeData(np.zeros((n, n, n), np.float32), np.eye(4))
+
+
+def test_computed_once_per_owner_key_and_version():
+    cache, vol, calls = DerivedCache(10**6), _vol(), []
+
+    def compute():
+        calls.append(1)
+        return np.ones(10)
+
+    a = cache.get(vol, "k", compute)
+    assert cache.get(vol, "k", compute) is a and len(calls) == 1
+    cache.get(vol, "other", compute)
+    cache.get(_vol(), "k", compute)          # another owner
+    assert len(calls) == 3
+    vol.modified()                           # changed in place: computed afresh
+    assert cache.get(vol, "k", compute) is not a and len(calls) == 4
+
+
+def test_the_budget_evicts_the_least_recently_used():
+    one = np.zeros(1000, np.uint8)
+    cache, vol = DerivedCache(2500), _vol()
+    cache.get(vol, 1, lambda: one.copy())
+    cache.get(vol, 2, lambda: one.copy())
+    cache.get(vol, 1, lambda: None)          # 1 used again: 2 is now the oldest
+    cache.get(vol, 3, lambda: one.copy())
+    assert len(cache) == 2 and cache.nbytes == 2000 and cache.evictions == 1
+    assert cache.get(vol, 2, lambda: "again") == "again"   # 2 was the one that went
+    huge = cache.get(vol, 4, lambda: np.zeros(10_000, np.uint8))
+    assert len(cache) == 1 and cache.get(vol, 4, lambda: None) is huge   # the newest stays, alone
+
+
+def test_entries_go_with_their_owner_and_free_their_values():
+    cache, vol = DerivedCache(10**8), _vol()
+    ref = weakref.ref(cache.get(vol, "smoothed", lambda: _vol(8)))
+    gc.collect()
+    assert ref() is not None                 # the cache holds it
+    del vol
+    gc.collect()
+    assert len(cache) == 0 and cache.nbytes == 0
+    gc.collect()
+    assert ref() is None                     # and let it go
+
+
+def test_smoothed_copies_of_the_process_cache_are_shared():
+    vol = VolumeData(np.random.default_rng(0).random((6, 6, 6), np.float32), np.eye(4))
+    s = vol.smoothed(1.0)
+    assert vol.smoothed(1.0) is s and vol.smoothed(0) is vol
+    assert vol.index_box_above(2.0) is None
+    lo, hi = vol.index_box_above(0.5)
+    assert (lo >= -0.5).all() and (hi <= 5.5).all()
+
+
+def test_sizes_count_arrays_inside_values():
+    assert nbytes_of(np.zeros(100, np.float32)) == 400
+    assert nbytes_of((np.zeros(10), np.zeros(10))) == 64 + 160
+    assert nbytes_of(_vol(4)) >= 4 ** 3 * 4 and nbytes_of(None) == 0
