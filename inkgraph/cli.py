@@ -97,7 +97,7 @@ def _check_eye_separation(args) -> None:
 
 def _cmd_render(args) -> int:
     from .fileio import check_writable
-    from .imageio import check_image_path, write_image
+    from .imageio import check_image_path
 
     check_image_path(args.output_file)
     check_writable(Path(args.output_file))
@@ -105,10 +105,9 @@ def _cmd_render(args) -> int:
     request = _request(graph, args)  # size errors before any GPU work
     graph.check()
     from .executor import Executor
+    from .output import render_to_file
 
-    ex = Executor(graph)
-    image = ex.render_array(request, args.output_port or graph.output)
-    write_image(args.output_file, image, dpi=request.dpi, bits=args.bits)
+    image = render_to_file(Executor(graph), request, args.output_file, args.output_port or graph.output, bits=args.bits)
     if not args.quiet:
         h, w = image.shape[:2]
         print(f"wrote {args.output_file} ({w}x{h})")
