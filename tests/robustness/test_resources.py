@@ -44,7 +44,8 @@ def _kill_during_second(cmd: list[str], cwd: Path, fraction: float) -> list[str]
     """Run a child that announces ``start N`` / ``done N SECONDS`` around each write;
     after its first complete write, SIGKILL it ``fraction`` of that write's duration
     into the second.  Returns the lines it printed; fails unless the kill landed inside
-    the second write (started, not done)."""
+    the second write (started, not reported done: the file then holds the first write,
+    or the second when the kill came between its rename and its report)."""
     p = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, text=True, bufsize=1)
     lines: list[str] = []
     try:
@@ -70,6 +71,7 @@ _WRITER = """
 import sys, time, numpy as np
 from inkgraph.imageio import write_image
 imgs = [np.random.default_rng(s).integers(0, 255, (2000, 2000, 3), dtype=np.uint8) for s in (1, 2)]
+write_image(sys.argv[1] + ".warm.png", imgs[0])   # first use of the encoder: not timed
 for k in range(1, 1000):
     print("start", k, flush=True)
     t = time.perf_counter()
@@ -79,18 +81,23 @@ for k in range(1, 1000):
 
 
 @pytest.mark.parametrize("fraction", [0.1, 0.4, 0.7])
-def test_a_write_killed_midway_leaves_the_old_file_complete(tmp_path, fraction):
+def test_a_write_killed_midway_leaves_a_complete_file(tmp_path, fraction):
     target = tmp_path / "figure.png"
     Image.fromarray(np.zeros((10, 10, 3), np.uint8)).save(target)
     _kill_during_second([sys.executable, "-c", _WRITER, str(target)], tmp_path, fraction)
     with Image.open(target) as im:
         got = np.asarray(im.convert("RGB"))        # decodes to the end: not truncated
-    # the first write (image 1) is complete; the second, killed midway, left no trace
-    first = np.random.default_rng(2).integers(0, 255, (2000, 2000, 3), dtype=np.uint8)
-    assert np.array_equal(got, first)
+    # the first write (image 1) complete, or the second, if the kill came after its
+    # rename: never a mixture or a truncated file
+    first, second = (np.random.default_rng(s).integers(0, 255, (2000, 2000, 3), dtype=np.uint8) for s in (2, 1))
+    assert np.array_equal(got, first) or np.array_equal(got, second)
 
 
-def test_a_graph_save_killed_midway_leaves_the_old_graph(tmp_path):
+def ball_graph_ids() -> list[str]:
+    return [n["id"] for n in ball_graph()["nodes"]]
+
+
+def test_a_graph_save_killed_midway_leaves_a_complete_graph(tmp_path):
     target = tmp_path / "g.json"
     target.write_text(json.dumps(ball_graph()))
     code = (
@@ -98,6 +105,7 @@ def test_a_graph_save_killed_midway_leaves_the_old_graph(tmp_path):
         "g = inkgraph.load(sys.argv[1])\n"
         "for i in range(6000):\n"
         "    g.add_node(f'n{i}', 'GBuffer', {}, pos=[i, i], note='x' * 200)\n"
+        "inkgraph.save(g, sys.argv[1] + '.warm.json')\n"   # the first save warms up: not timed
         "for k in range(1, 1000):\n"
         "    g.add_node(f'extra{k}', 'GBuffer', {})\n"
         "    print('start', k, flush=True)\n"
@@ -105,6 +113,6 @@ def test_a_graph_save_killed_midway_leaves_the_old_graph(tmp_path):
         "    inkgraph.save(g, sys.argv[1])\n"
         "    print('done', k, time.perf_counter() - t, flush=True)\n"
     )
-    _kill_during_second([sys.executable, "-c", code, str(target)], tmp_path, 0.5)
-    g = inkgraph.load(target)                      # parses: the first save, complete
-    assert len(g.nodes) == 6 + 6000 + 1 and "extra1" in g.nodes and "extra2" not in g.nodes
+    _kill_during_second([sys.executable, "-c", code, str(target)], tmp_path, 0.3)
+    g = inkgraph.load(target)                      # parses: the first save or the second, complete
+    assert set(g.nodes) - set(ball_graph_ids()) - {f"n{i}" for i in range(6000)} in ({"extra1"}, {"extra1", "extra2"})
