@@ -118,12 +118,15 @@ class FrameRequest:
         return self.ssaa * self.dpi / REFERENCE_DPI
 
 
-def camera_key(cam: Camera) -> str:
-    """What the view-dependent nodes' keys take of the camera: its matrices, size and scales."""
+def camera_key(cam: Camera, ssaa: int = 1) -> str:
+    """What the view-dependent nodes' keys take of the frame: the camera's matrices, size
+    and scales, and the supersampling factor (a print Composite makes each ssaa x ssaa
+    block black or white, so two frames with one framebuffer and pixel scale but another
+    factor differ)."""
     h = hashlib.sha256()
     for m in (cam.view, cam.proj):
         h.update(np.asarray(m, "f8").tobytes())
-    h.update(repr((cam.size, cam.pixel_scale, cam.px_per_mm)).encode())
+    h.update(repr((cam.size, cam.pixel_scale, cam.px_per_mm, int(ssaa))).encode())
     return h.hexdigest()[:32]
 
 
@@ -297,7 +300,7 @@ class Planner:
         """
         targets = self.targets(outputs)
         order = self.needed(n for n, _ in targets)
-        cam_key = camera if isinstance(camera, str) or camera is None else camera_key(camera)
+        cam_key = camera if isinstance(camera, str) or camera is None else camera_key(camera, request.ssaa)
         keys: dict[str, str] = {}
         for nid in order:
             if self.dynamic[nid] and cam_key is None:

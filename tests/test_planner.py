@@ -77,10 +77,21 @@ def test_a_view_change_makes_the_view_dependent_nodes_stale(ball):
     turned = FrameRequest.make(ball, view=ball.view.model_copy(update={"azimuth": 75.0}))
     plan = _plan(planner, ball, turned, cached)
     assert plan.stale == {"gb", "ao", "hatch", "out"}
-    assert plan.camera_key == camera_key(_camera(ball, turned)) != camera_key(_camera(ball, req))
+    assert plan.camera_key == camera_key(_camera(ball, turned), turned.ssaa) != camera_key(_camera(ball, req), req.ssaa)
     # a larger frame is another camera too; the sources and the surface stay
     bigger = FrameRequest.make(ball, size=(320, 256))
     assert _plan(planner, ball, bigger, cached).stale == {"gb", "ao", "hatch", "out"}
+
+
+def test_another_supersampling_with_the_same_framebuffer_is_another_frame(ball):
+    # 100 px at ssaa 2 and 96 dpi has the framebuffer and pixel scale of 200 px at ssaa 1
+    # and 192 dpi, but a print Composite makes 2x2 blocks black or white in the first only
+    planner = Planner(ball)
+    two = FrameRequest.make(ball, size=(100, 80), ssaa=2, dpi=96)
+    one = FrameRequest.make(ball, size=(200, 160), ssaa=1, dpi=192)
+    assert two.framebuffer_size == one.framebuffer_size and two.pixel_scale == one.pixel_scale
+    cached = _plan(planner, ball, two).keys
+    assert _plan(planner, ball, one, cached).stale == {"gb", "ao", "hatch", "out"}
 
 
 def test_a_preview_frame_keys_apart_only_the_nodes_that_draw_it_differently(ball):
