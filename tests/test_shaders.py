@@ -61,6 +61,8 @@ def variants() -> dict[str, dict[str, tuple]]:
         "halo": {"DEPTH_SORTED": BOOL},
         # the output stage resolves supersampled RGBA8 frames (ssaa 1 reads them directly)
         "resolve": {"FACTOR": tuple(s for s in _bounds(RenderSettings, "ssaa") if s > 1)},
+        # a print Composite makes each ssaa x ssaa block black or white (ssaa 1 needs no pass)
+        "composite_print": {"FACTOR": tuple(s for s in _bounds(RenderSettings, "ssaa") if s > 1)},
         "composite_fibers": {}, "fiber": {}, "gbuffer": {}, "marching_cubes": {}, "plane_mask": {},
         "ssao_denoise": {}, "stipple": {},
     }
