@@ -11,7 +11,31 @@ from inkgraph.node import Input, Node, NodeParams, Output
 from inkgraph.ports import TextureData
 from inkgraph.view import Vec3
 
-__all__ = ["HatchLayer"]
+__all__ = ["HatchLayer", "growth_for_fraction"]
+
+# How the half-spacing family grows in (shaders/hatch.glsl): new line m has rank
+# bitreverse(m) / 256 and grows over [rank (1 - eps), rank (1 - eps) + eps] of the growth
+# parameter, along each GROW_PERIOD coarse spacings of world length, with ends tapered
+# over TAPER_WIDTHS line widths.
+GROW_EPS = 1.0 / 32.0
+GROW_PERIOD = 64.0
+TAPER_WIDTHS = 3.0
+_RANKS = np.array([int(f"{m:08b}"[::-1], 2) for m in range(256)]) / 256.0
+
+
+def growth_for_fraction(fraction: float) -> float:
+    """The growth parameter at which the new lines' drawn length is ``fraction`` of theirs in all.
+
+    Each new line's drawn share is ``clamp((g - rank (1 - eps)) / eps, 0, 1)``; their mean
+    rises monotonically from 0 (g = 0) to 1 (g = 1), and is inverted by bisection so the
+    tone stays exactly that of the octave blend."""
+    f = min(max(float(fraction), 0.0), 1.0)
+    lo, hi = 0.0, 1.0
+    for _ in range(40):
+        g = 0.5 * (lo + hi)
+        drawn = np.clip((g - _RANKS * (1.0 - GROW_EPS)) / GROW_EPS, 0.0, 1.0).mean()
+        lo, hi = (g, hi) if drawn < f else (lo, g)
+    return 0.5 * (lo + hi)
 
 
 class HatchLayer(Node):
@@ -102,6 +126,7 @@ class HatchLayer(Node):
             bindings.append((2, halo.texture, "linear"))
         with ctx.target([ink], clear=(0.0, 0.0, 0.0, 0.0)), ctx.gpu.sampling(*bindings):
             spacing, blend = self.spacing_mm(cam)
+            growth = -1.0 if blend < 0 else growth_for_fraction(blend)
             ctx.gpu.set_uniforms(
                 prog,
                 t_position=0,
@@ -111,7 +136,9 @@ class HatchLayer(Node):
                 u_halo_fade=p.halo_fade,
                 u_size=(float(size[0]), float(size[1])),
                 u_spacing=spacing,
-                u_blend=blend,
+                u_blend=growth,
+                u_grow=GROW_PERIOD * spacing,
+                u_taper=max(TAPER_WIDTHS * p.width * cam.pixel_scale / cam.px_per_mm, 1e-6),
                 u_center=tuple(float(x) for x in cam.center),
                 u_wobble=p.wobble,
                 u_wobble_scale=p.wobble_scale,

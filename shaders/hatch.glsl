@@ -4,11 +4,13 @@
 // the line-width radius lies below d_c.  All layers (cross-hatching) in one pass.
 //
 // Zoom: the paper adjusts d continuously.  Here d steps through powers of two (mm) and
-// the half-spacing family is blended in as one zooms in, the "ideal" the paper
-// describes: lines stay where they are on the surface and new ones are added between
-// them, at the same width, while the tone on screen stays constant.  A new line is
-// drawn in the fraction u_blend of world-space cells (8 d wide) along it, so it grows
-// in piece by piece, coherently from frame to frame.
+// the half-spacing family is added as one zooms in, the "ideal" the paper describes
+// and the way engravers add density: lines stay where they are on the surface and whole
+// new lines are added between them, at the same width, while the tone on screen stays
+// constant.  The new (odd) lines come in one after another in a bit-reversed order, so
+// that the ones drawn at any zoom are spread evenly; each grows along its length from a
+// staggered place (a world-space phase of its own) with tapered ends, so at any zoom
+// only the few lines still growing have ends, and no seam is shared by two lines.
 #include "lib/fullscreen.glsl"
 
 #if defined FRAGMENT_SHADER
@@ -20,7 +22,9 @@ uniform float u_halo_thin;      // width lost at a full halo
 uniform float u_halo_fade;      // lightness gained at a full halo
 uniform vec2 u_size;
 uniform float u_spacing;        // d, mm (the coarse family)
-uniform float u_blend;          // drawn fraction of the half-spacing family, 0..1 (-1: none)
+uniform float u_blend;          // growth of the half-spacing family, 0..1 (-1: none), see HatchLayer.spacing_mm
+uniform float u_grow;           // length of a growing line's period, mm
+uniform float u_taper;          // length of a growing line's tapered end, mm
 uniform float u_offset;         // phase of the planes, mm
 uniform float u_radius;         // neighbourhood radius (line width), framebuffer px
 uniform vec3 u_normals[4];
@@ -62,6 +66,8 @@ layout(location = 0) out float f_ink;
 // The neighbourhood is 8 directions at radius r; r is divided by their mean reach,
 // (8/pi) sin(pi/8), so that the drawn width equals u_radius on average over line angles.
 const float REACH = 0.97449536;
+// Fraction of the growth (u_blend) over which one new line grows from nothing to whole.
+const float GROW_EPS = 1.0 / 32.0;
 
 bool selected(int id) {
     return ((u_objects[id >> 5] >> uint(id & 31)) & 1u) != 0u;
@@ -142,15 +148,30 @@ void main() {
         vec3 n = u_normals[k];
         float dist = distance_to_origin(c.xyz, n);
         float band = floor(dist / unit);
+        float taper = 1.0;
 #if OCTAVES
-        // odd planes (the half-spacing family) are drawn in a fraction u_blend of cells
-        on = on && (mod(band, 2.0) == 0.0
-                    || ink_hash(floor(c.xyz / (8.0 * u_spacing)) + vec3(float(k) * 7.0, band, 0.0)) < u_blend);
+        // odd planes (the half-spacing family): line m has rank bitreverse(m) in [0, 1)
+        // and grows over u_blend in [rank (1 - eps), rank (1 - eps) + eps]; it is drawn
+        // along a fraction `grown` of each u_grow of world length, from its own phase
+        if (mod(band, 2.0) != 0.0) {
+            int m = int(floor(band * 0.5));
+            float rank = float(bitfieldReverse(uint(m)) >> 24u) / 256.0;
+            float grown = clamp((u_blend - rank * (1.0 - GROW_EPS)) / GROW_EPS, 0.0, 1.0);
+            if (grown < 1.0) {
+                vec3 n0 = u_normals[k];
+                vec3 e = abs(n0.x) < 0.6 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
+                vec3 along = normalize(cross(n0, e));
+                float t = fract(dot(c.xyz, along) / u_grow + ink_hash(vec3(float(k) * 7.0 + 0.5, float(m), 3.0)));
+                float to_end = min(t, grown - t) * u_grow;     // mm to the nearer end
+                on = on && t < grown;
+                taper = clamp(to_end / u_taper, 0.0, 1.0);
+            }
+        }
 #endif
         vec2 g = vec2(distance_to_origin(c.xyz + dx, n) - dist, distance_to_origin(c.xyz + dy, n) - dist);
         vec2 a = abs(g);   // max over the 8 directions of -g.dir, in closed form:
         float reach = max(max(a.x, a.y), (a.x + a.y) * 0.70710678);
-        bool below = dist - band * unit < r * reach;
+        bool below = dist - band * unit < r * taper * reach;
         hit = hit || (on && below);
     }
     f_ink = hit ? ink : 0.0;
