@@ -6,7 +6,9 @@ from .gbuffer import GBuffer
 from .halo import Halo
 from .hatch import HatchLayer
 from .iso_extract import IsoExtract
+from .plane_grid import PlaneGrid
 from .plane_mask import PlaneMask
+from .plane_slice import PlaneSlice
 from .ssao import SSAO
 from .stipple import Stipple
 from .streamlines_source import StreamlinesSource
@@ -27,4 +29,6 @@ __all__ = [
     "CuttingPlanes",
     "PlaneMask",
     "Stipple",
+    "PlaneSlice",
+    "PlaneGrid",
 ]

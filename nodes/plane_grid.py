@@ -1,0 +1,221 @@
+"""`PlaneGrid`: a measuring grid on the cutting planes, labelled in mm (paper §5: the
+experts asked for "a grid for measurements")."""
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from inkgraph.errors import ParamError
+from inkgraph.node import Input, Node, NodeParams, Output
+from inkgraph.ports import PlanesData, TextureData, union_regions
+
+__all__ = ["PlaneGrid", "plane_axes"]
+
+_NAMES = "xyz"
+
+
+def plane_axes(normal) -> tuple[np.ndarray, np.ndarray, str, str]:
+    """The grid's two in-plane unit axes of a plane of unit ``normal``, and their names.
+
+    The world axes other than the one nearest the normal, in x, y, z order, projected
+    onto the plane and made orthonormal (Gram-Schmidt): on an axis-aligned plane they
+    are world axes, so its lines lie at world coordinates; on an oblique plane the grid
+    stays square, spaced in millimetres along the plane.  A name is the world axis's
+    letter where the axis is that world axis, else ``""``.
+    """
+    n = np.asarray(normal, float)
+    m = int(np.argmax(np.abs(n)))
+    a, b = [np.eye(3)[i] for i in range(3) if i != m]
+    u = a - (a @ n) * n
+    u /= np.linalg.norm(u)
+    v = b - (b @ n) * n - (b @ u) * u
+    v /= np.linalg.norm(v)
+    names = []
+    for axis, world in ((u, a), (v, b)):
+        names.append(_NAMES[int(np.argmax(world))] if abs(axis @ world) > 1 - 1e-9 else "")
+    return u, v, names[0], names[1]
+
+
+class PlaneGrid(Node):
+    """Lines (or crosses) every ``spacing`` mm on the cut faces, labelled in mm.
+
+    Each plane's grid runs along two in-plane axes (`plane_axes`) from the plane's point
+    nearest the world origin, so on an axis-aligned plane the lines are the world
+    coordinates (``y=20`` on a sagittal plane is the line 20 mm anterior of the origin),
+    whatever the voxel order of the data, and on an oblique plane the grid is square in
+    millimetres along the plane (labels then give mm from that point).  The lines are
+    ``width`` output pixels wide, anti-aliased, thinner than the stipples' dots by
+    default so they do not fight them; every ``label_every``-th line is labelled at its
+    lower or left end (Pillow's FreeType text, ``font_size`` output pixels).
+    """
+
+    category = "Stylisation"
+    view_dependent = True
+    inputs = {
+        "planes": Input("Planes"),
+        "mask": Input("Mask", description="PlaneMask's mask: the grid is drawn on its cut faces."),
+    }
+    outputs = {"ink": Output("Mask", "Ink coverage, R8: the grid and its labels.")}
+
+    class Params(NodeParams):
+        spacing: float = Field(10.0, ge=0.5, le=200, description="Distance between grid lines, mm.")
+        width: float = Field(0.6, ge=0.1, le=10, description="Line width, output pixels at 96 dpi.")
+        kind: Literal["lines", "crosses"] = Field("lines", description="Whole lines, or crosses at the intersections.")
+        tick: float = Field(1.5, ge=0.1, le=100, description="Half-length of a cross's arms, mm (kind crosses).")
+        labels: bool = Field(True, description="Label the lines in mm.")
+        label_every: int = Field(2, ge=1, le=100, description="Label every this many lines (2: every 20 mm at spacing 10).")
+        font_size: float = Field(9.0, ge=4, le=72, description="Label height, output pixels at 96 dpi.")
+        planes: list[int] = Field(default_factory=list, max_length=PlanesData.MAX_PLANES, description="Indices of the planes that carry the grid; empty = all.")
+
+        @field_validator("planes")
+        @classmethod
+        def _indices(cls, v):
+            for k in v:
+                if not 0 <= k < PlanesData.MAX_PLANES:
+                    raise ValueError(f"plane index {k} is outside 0..{PlanesData.MAX_PLANES - 1}")
+            return v
+
+    def run(self, ctx, planes, mask):
+        p = self.params
+        for k in p.planes:
+            if k >= len(planes):
+                raise ParamError(f"planes: plane {k} does not exist; the planes linked number {len(planes)} (0..{len(planes) - 1})")
+        selected = sum(1 << k for k in (p.planes or range(len(planes))))
+        cam = mask.camera or ctx.camera
+        size = cam.size
+        equations = np.zeros((PlanesData.MAX_PLANES, 4), "f4")
+        equations[: len(planes)] = planes.equations()
+        axes_u = np.zeros((PlanesData.MAX_PLANES, 3), "f4")
+        axes_v = np.zeros((PlanesData.MAX_PLANES, 3), "f4")
+        names = []
+        for k, (_, n) in enumerate(planes.planes):
+            u, v, nu, nv = plane_axes(n)
+            axes_u[k], axes_v[k] = u, v
+            names.append((nu, nv))
+        common = dict(
+            t_mask=0,
+            u_world_from_clip=cam.gl(np.linalg.inv(cam.view_proj)),
+            u_planes=equations.tobytes(),
+            u_plane_count=len(planes),
+            u_size=(float(size[0]), float(size[1])),
+            u_axis_u=axes_u.tobytes(),
+            u_axis_v=axes_v.tobytes(),
+            u_selected=int(selected),
+        )
+        region = mask.region
+        labels_tex = None
+        if p.labels:
+            coords = ctx.texture(size, 4, "f4")
+            prog = ctx.program("plane_grid", {"COORDS": True})
+            with ctx.target([coords], clear=(0.0, 0.0, 0.0, 0.0)), ctx.gpu.sampling((0, mask.texture, "nearest")):
+                ctx.gpu.set_uniforms(prog, **common)
+                ctx.gpu.draw_fullscreen(prog, region)
+            text, box = _labels(ctx.gpu.read_texture(coords), names, p.spacing * p.label_every, p.font_size * cam.pixel_scale)
+            if box is not None:
+                labels_tex = ctx.texture(size, 1, "f1")
+                labels_tex.write(np.ascontiguousarray(text[::-1]).tobytes(), alignment=1)
+                region = union_regions([region, box], size) if region is not None else None
+        ink = ctx.texture(size, 1, "f1")
+        prog = ctx.program("plane_grid")
+        bindings = [(0, mask.texture, "nearest")] + ([(1, labels_tex, "nearest")] if labels_tex is not None else [])
+        with ctx.target([ink], clear=(0.0, 0.0, 0.0, 0.0)), ctx.gpu.sampling(*bindings):
+            ctx.gpu.set_uniforms(
+                prog,
+                **common,
+                t_labels=1,
+                u_has_labels=labels_tex is not None,
+                u_spacing=float(p.spacing),
+                u_half_width=p.width * cam.pixel_scale / 2.0,
+                u_tick=float(p.tick) if p.kind == "crosses" else 0.0,
+            )
+            ctx.gpu.draw_fullscreen(prog, region)
+        return {"ink": TextureData(ink, cam, display="ink", region=region)}
+
+
+def _mm_per_pixel(coords: np.ndarray, on: np.ndarray) -> float:
+    """The median change of the in-plane coordinates from one pixel to the next, over
+    the pixels of one plane (the larger of the two axes'), at least 1e-6 mm."""
+    steps = []
+    for axis in (0, 1):
+        dx = np.diff(coords[..., axis], axis=1)[on[:, 1:] & on[:, :-1]]
+        dy = np.diff(coords[..., axis], axis=0)[on[1:] & on[:-1]]
+        if dx.size and dy.size:
+            steps.append(float(np.hypot(np.median(np.abs(dx)), np.median(np.abs(dy)))))
+    return max(steps + [1e-6])
+
+
+def _place(pick, near, along, xs, ys, text, draw, font, plane, k, placed):
+    """The box ``(x0, y0, x1, y1)`` (pixels, top row first) of a label set just beyond
+    the end of a line's pixels ``near`` that ``pick`` chooses along ``along``; None where
+    it would leave the frame, overlap a label already placed, or lie on another plane's
+    cut face."""
+    h, w = plane.shape
+    end = pick(np.where(near, along, np.inf if pick is np.argmin else -np.inf))
+    centre = np.array([xs[near].mean(), ys[near].mean()])
+    tip = np.array([xs[end], ys[end]], float)
+    out = tip - centre
+    out /= max(np.linalg.norm(out), 1e-9)
+    x0, y0, x1, y1 = draw.textbbox((0, 0), text, font=font)
+    tw, th = x1 - x0, y1 - y0
+    cx, cy = tip + out * (0.5 * np.hypot(tw, th) + 2.0)
+    box = (cx - tw / 2, cy - th / 2, cx + tw / 2, cy + th / 2)
+    if box[0] < 0 or box[1] < 0 or box[2] > w or box[3] > h:
+        return None
+    if any(box[0] < b[2] + 2 and b[0] < box[2] + 2 and box[1] < b[3] + 2 and b[1] < box[3] + 2 for b in placed):
+        return None
+    under = plane[int(box[1]) : int(np.ceil(box[3])), int(box[0]) : int(np.ceil(box[2]))]
+    if ((under >= 0) & (under != k)).any():
+        return None
+    return box
+
+
+def _labels(coords: np.ndarray, names, step: float, font_px: float):
+    """The labels' ink ``(H, W)`` uint8 (top row first) and their region (GL pixels).
+
+    ``coords`` is the COORDS pass read back (top row first): ``(u, v, plane + 1)`` per
+    pixel.  Each labelled line ``u = i * step`` of a plane gets its value at the pixel
+    of the line with the lowest ``v`` (the lower end on a sagittal or coronal plane),
+    set just beyond that end; each line ``v = j * step`` at its lowest-``u`` end.  A
+    label that would overlap one already placed is left out.
+    """
+    from PIL import Image, ImageDraw, ImageFont
+
+    h, w = coords.shape[:2]
+    font = ImageFont.load_default(size=max(4, int(round(font_px))))
+    img = Image.new("L", (w, h), 0)
+    draw = ImageDraw.Draw(img)
+    placed = []
+    plane = np.rint(coords[..., 2]).astype(int) - 1
+    for k in range(len(names)):
+        on = plane == k
+        if not on.any():
+            continue
+        ys, xs = np.nonzero(on)
+        uv = coords[ys, xs, :2]
+        # mm per pixel on this plane: the band of pixels that lie on a line
+        mm = _mm_per_pixel(coords, on)
+        for axis, other in ((0, 1), (1, 0)):
+            name = names[k][axis]
+            lo, hi = np.floor(uv[:, axis].min() / step), np.ceil(uv[:, axis].max() / step)
+            for i in range(int(lo), int(hi) + 1):
+                value = i * step
+                near = np.abs(uv[:, axis] - value) <= mm
+                if near.sum() < 3:
+                    continue
+                text = f"{name}={value:g}" if name else f"{value:g}"
+                for pick in (np.argmin, np.argmax):   # the lower end first, else the upper
+                    box = _place(pick, near, uv[:, other], xs, ys, text, draw, font, plane, k, placed)
+                    if box is not None:
+                        placed.append(box)
+                        x0, y0 = draw.textbbox((0, 0), text, font=font)[:2]
+                        draw.text((box[0] - x0, box[1] - y0), text, fill=255, font=font)
+                        break
+    if not placed:
+        return None, None
+    x0 = max(0, int(np.floor(min(b[0] for b in placed))) - 1)
+    x1 = min(w, int(np.ceil(max(b[2] for b in placed))) + 1)
+    top = max(0, int(np.floor(min(b[1] for b in placed))) - 1)
+    bottom = min(h, int(np.ceil(max(b[3] for b in placed))) + 1)
+    return np.asarray(img), (x0, h - bottom, x1, h - top)

@@ -1,0 +1,148 @@
+"""PlaneGrid (paper §5, the experts' "grid for measurements"): lines at world
+coordinates on axis-aligned planes, square and spaced in mm on oblique ones, their
+width, crosses, labels, and the same grid whatever the data's voxel order."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from inkgraph import testing
+from inkgraph.errors import ParamError
+from inkgraph.nodes import PlaneGrid, PlaneMask
+from inkgraph.nodes.plane_grid import plane_axes
+from inkgraph.ports import VolumeData
+
+from conftest import sphere_volume
+from test_plane_slice import planes, plane_points
+
+SIZE = (160, 144)
+SIDE = {"projection": "orthographic", "zoom": 1.6, "azimuth": 0, "elevation": 0}
+
+
+@pytest.fixture
+def ball():
+    img = sphere_volume()
+    t1 = VolumeData(np.asarray(img.dataobj, np.float32), img.affine, "ball")
+    yield t1
+    t1.release()
+
+
+def grid(t1, planes_data, view=SIDE, size=SIZE, **params):
+    camera = testing.camera([t1.bounds], size, view)
+    m = testing.run_node(PlaneMask({"threshold": 50.0}), camera=camera, planes=planes_data, volume=t1)
+    out = testing.run_node(PlaneGrid(params), camera=camera, planes=planes_data, mask=m["mask"])
+    return camera, testing.read(m["mask"])[..., 0][::-1], testing.read(out["ink"])[..., 0][::-1] / 255.0   # GL rows
+
+
+def test_plane_axes_are_world_axes_on_axis_aligned_planes_and_orthonormal_on_oblique_ones():
+    u, v, nu, nv = plane_axes([-1.0, 0, 0])
+    assert (nu, nv) == ("y", "z") and np.allclose(u, [0, 1, 0]) and np.allclose(v, [0, 0, 1])
+    u, v, nu, nv = plane_axes([0, 0, 1.0])
+    assert (nu, nv) == ("x", "y")
+    n = np.array([-1.0, 0.5, 0.3]) / np.linalg.norm([-1.0, 0.5, 0.3])
+    u, v, nu, nv = plane_axes(n)
+    assert (nu, nv) == ("", "")
+    assert np.allclose([u @ u, v @ v, u @ v, u @ n, v @ n], [1, 1, 0, 0, 0])
+
+
+def _distance_to_lines(c, spacing=10.0):
+    return np.abs(c - spacing * np.round(c / spacing))
+
+
+def test_lines_lie_at_world_coordinates_every_10_mm(gl, ball):
+    p = planes(((3.0, 0.0, 0.0), (-1.0, 0.0, 0.0)))
+    camera, mask, ink = grid(ball, p, labels=False, width=1.0)
+    _, world = plane_points(camera, p)
+    cut = mask > 0
+    mm = 1.0 / camera.px_per_mm
+    near = np.minimum(_distance_to_lines(world[..., 1]), _distance_to_lines(world[..., 2]))
+    assert cut.mean() > 0.2
+    assert (ink[cut & (near > 1.5 * mm)] == 0).all()                # ink only on the lines ...
+    assert ink[cut & (near < 0.45 * mm)].min() > 0.5                 # ... and every line inked
+    assert not ink[~cut].any()                                       # nothing off the cut without labels
+
+
+def test_line_width_is_the_width_in_output_pixels(gl, ball):
+    p = planes(((3.0, 0.0, 0.0), (-1.0, 0.0, 0.0)))
+    for width in (0.6, 1.0, 2.0):
+        camera, mask, ink = grid(ball, p, labels=False, width=width)
+        _, world = plane_points(camera, p)
+        rows = [r for r in range(mask.shape[0]) if (mask[r] > 0).sum() > 60 and _distance_to_lines(world[r, mask[r] > 0, 2]).min() > 2]
+        assert len(rows) > 10
+        for r in rows[::5]:
+            on = mask[r] > 0
+            y = world[r, on, 1]
+            crossings = len(np.unique(np.round(y[_distance_to_lines(y) < 2.5] / 10.0)))
+            # the ink along a row across the vertical lines is the lines' width each
+            assert abs(ink[r, on].sum() / crossings - width) < 0.2, (width, ink[r, on].sum(), crossings)
+
+
+def test_an_oblique_plane_gets_a_square_grid_spaced_in_mm_along_it(gl, ball):
+    n = np.array([-1.0, 0.5, 0.3])
+    p = planes(((3.0, 0.0, 0.0), tuple(n)))
+    view = {**SIDE, "azimuth": -25, "elevation": 12}
+    camera, mask, ink = grid(ball, p, view, labels=False, width=1.0)
+    _, world = plane_points(camera, p)
+    eq = p.equations()[0]
+    origin = eq[:3] * eq[3]
+    u, v, _, _ = plane_axes(eq[:3])
+    cu, cv = (world - origin) @ u, (world - origin) @ v
+    cut = mask > 0
+    mm = 1.0 / camera.px_per_mm
+    near = np.minimum(_distance_to_lines(cu), _distance_to_lines(cv))
+    assert (ink[cut & (near > 2.0 * mm)] == 0).all()
+    assert ink[cut & (near < 0.45 * mm)].min() > 0.5
+    # the lines are those of the plane's own axes, not the world's: a world-y grid would miss them
+    assert ink[cut & (_distance_to_lines(world[..., 1]) < 0.2 * mm) & (near > 2.0 * mm)].sum() == 0
+    assert (cut & (_distance_to_lines(world[..., 1]) < 0.2 * mm) & (near > 2.0 * mm)).sum() > 20
+
+
+def test_crosses_are_ink_only_near_the_intersections(gl, ball):
+    p = planes(((3.0, 0.0, 0.0), (-1.0, 0.0, 0.0)))
+    camera, mask, ink = grid(ball, p, labels=False, width=1.0, kind="crosses", tick=2.0)
+    _, world = plane_points(camera, p)
+    cut = mask > 0
+    mm = 1.0 / camera.px_per_mm
+    far_from_both = np.maximum(_distance_to_lines(world[..., 1]), _distance_to_lines(world[..., 2]))
+    assert ink[cut].sum() > 20
+    assert (ink[cut & (far_from_both > 2.0 + 1.5 * mm)] == 0).all()
+
+
+def test_labels_say_the_coordinates_beyond_the_lines_ends(gl, ball):
+    p = planes(((3.0, 0.0, 0.0), (-1.0, 0.0, 0.0)))
+    size = (320, 288)
+    _, mask, plain = grid(ball, p, size=size, labels=False)
+    _, _, labelled = grid(ball, p, size=size, labels=True, font_size=10)
+    outside = mask == 0
+    assert not plain[outside].any()
+    text = labelled[outside] > 0.5
+    assert text.sum() > 150                                     # text beside the face
+    assert (labelled[~outside] >= plain[~outside] - 1e-6).all()     # labels add ink, never take the grid's
+    from PIL import Image, ImageDraw, ImageFont
+
+    # each labelled line's text is there: the ink of "z=20" and friends as Pillow draws them
+    font = ImageFont.load_default(size=10)
+    one = Image.new("L", (60, 20), 0)
+    ImageDraw.Draw(one).text((0, 0), "z=20", fill=255, font=font)
+    assert text.sum() > 4 * (np.asarray(one) > 127).sum()       # at least four labels' worth
+
+
+def test_the_grid_is_the_same_from_lps_and_las_copies(gl, ball):
+    p = planes(((3.0, 0.0, 0.0), (-1.0, 0.0, 0.0)))
+    _, _, ras = grid(ball, p, labels=True)
+    n = ball.array.shape[0]
+    for flips in ([0, 1], [0]):
+        aff = ball.affine.copy()
+        for ax in flips:
+            aff[:3, 3] += aff[:3, ax] * (n - 1)
+            aff[:3, ax] *= -1
+        other = VolumeData(np.flip(ball.array, flips).copy(), aff, "flipped")
+        _, _, same = grid(other, p, labels=True)
+        assert np.abs(same - ras).max() <= 1 / 255 + 1e-6
+        other.release()
+
+
+def test_a_missing_plane_is_an_error(gl, ball):
+    p = planes(((3.0, 0.0, 0.0), (-1.0, 0.0, 0.0)))
+    with pytest.raises(ParamError, match=r"planes: plane 3 does not exist"):
+        grid(ball, p, planes=[3])
