@@ -10,6 +10,7 @@ bounded cache (`inkgraph.derived`), never on the value.
 """
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass, field
@@ -27,6 +28,8 @@ __all__ = [
     "GBufferData",
     "TextureData",
     "PlanesData",
+    "StrokeGroup",
+    "StrokesData",
 ]
 
 
@@ -304,6 +307,12 @@ class StreamlinesData:
         Number of points of each streamline.
     source : str
         Where it came from (a file path), for messages.
+    bundle : (S,) int32 ndarray or None
+        The bundle each streamline belongs to, an index into ``bundle_names``; None: all
+        in one bundle.
+    bundle_names : tuple of str
+        The bundles' names (TRX groups, file stems, label names); empty: one bundle,
+        named after the source file (`names`).
     """
 
     points: np.ndarray
@@ -311,10 +320,42 @@ class StreamlinesData:
     lengths: np.ndarray
     source: str = ""
     version: int = field(default=0, compare=False)
+    bundle: Optional[np.ndarray] = None
+    bundle_names: tuple = ()
 
     def modified(self) -> None:
         """Say that the arrays were changed in place: the GPU copy is made afresh."""
         self.version += 1
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The bundles' names, one at least (the source's file stem, or "streamlines")."""
+        if self.bundle_names:
+            return tuple(self.bundle_names)
+        from pathlib import Path
+
+        stem = Path(self.source).name.split(".")[0] if self.source else ""
+        return (stem or "streamlines",)
+
+    @property
+    def bundle_ids(self) -> np.ndarray:
+        """``(S,)`` int32 bundle index of every streamline (zeros when all are one bundle)."""
+        if self.bundle is None:
+            return np.zeros(len(self.lengths), np.int32)
+        return np.asarray(self.bundle, np.int32)
+
+    def subset(self, keep: np.ndarray) -> "StreamlinesData":
+        """The streamlines where ``keep`` (``(S,)`` bool or indices) holds, their bundles
+        and the bundle names kept (a bundle left empty keeps its name and index)."""
+        idx = np.flatnonzero(keep) if np.asarray(keep).dtype == bool else np.asarray(keep, np.int64)
+        lengths = self.lengths[idx].astype(np.int64)
+        total = int(lengths.sum())
+        offsets = StreamlinesData.offsets_of(lengths)
+        src = np.repeat(self.offsets[idx].astype(np.int64) - offsets, lengths) + np.arange(total, dtype=np.int64)
+        return StreamlinesData(
+            np.ascontiguousarray(self.points[src], np.float32), offsets, lengths, source=self.source,
+            bundle=self.bundle_ids[idx].copy(), bundle_names=self.names,
+        )
 
     @property
     def segment_cuts(self) -> np.ndarray:
@@ -479,3 +520,106 @@ class PlanesData:
         return len(self.planes)
 
 
+
+
+@dataclass
+class StrokeGroup:
+    """Marks of one style: many polylines, filled outlines or dots drawn alike.
+
+    Coordinates are pixels with the origin at the top left (y down), as in SVG: the
+    producing node's framebuffer pixels, until the vector stage scales them to output
+    pixels.
+
+    Attributes
+    ----------
+    layer : str
+        The named group the marks belong to in a file ("hatch", "stipple", "fibers").
+    kind : {"lines", "fills", "dots"}
+        Open polylines stroked at ``width``; closed outlines filled (non-zero rule);
+        or discs of diameter ``width`` centred on the points.
+    points : (N, 2) float64 ndarray
+    offsets : (P + 1,) int64 ndarray
+        Polyline ``k`` is ``points[offsets[k]:offsets[k + 1]]`` (unused for dots).
+    width : float
+        Stroke width, or dot diameter, in the same pixels as ``points``.
+    paint : {"ink", "paper", "fiber_ink"}
+        What the composite paints the marks with: the context ink, the paper (halos,
+        cut faces) or the fibers' ink.
+    color : (3,) tuple of float or None
+        RGB 0..1, set by the vector stage from ``paint`` and the composite's style.
+    depth : float
+        Mean eye depth of the marks, mm (0: not known); groups are painted in list order.
+    """
+
+    layer: str
+    kind: str
+    points: np.ndarray
+    offsets: np.ndarray
+    width: float
+    paint: str = "ink"
+    color: Optional[tuple] = None
+    depth: float = 0.0
+
+    KINDS = ("lines", "fills", "dots")
+
+    def __post_init__(self):
+        if self.kind not in self.KINDS:
+            raise ValueError(f"stroke group {self.layer!r}: kind {self.kind!r} is not one of {', '.join(self.KINDS)}")
+        self.points = np.asarray(self.points, np.float64).reshape(-1, 2)
+        self.offsets = np.asarray(self.offsets, np.int64).reshape(-1)
+
+    @classmethod
+    def from_polylines(cls, layer: str, kind: str, polylines, width: float, **kw) -> "StrokeGroup":
+        """A group from a list of ``(M_k, 2)`` arrays (those of fewer than 2 points are left out,
+        except for dots)."""
+        keep = [np.asarray(a, np.float64).reshape(-1, 2) for a in polylines]
+        if kind != "dots":
+            keep = [a for a in keep if len(a) >= 2]
+        lengths = np.array([len(a) for a in keep], np.int64)
+        offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
+        points = np.concatenate(keep) if keep else np.zeros((0, 2))
+        return cls(layer, kind, points, offsets, float(width), **kw)
+
+    @property
+    def n_paths(self) -> int:
+        return len(self.points) if self.kind == "dots" else max(0, len(self.offsets) - 1)
+
+    def polylines(self) -> list:
+        """The polylines as a list of ``(M_k, 2)`` arrays (each dot as one point)."""
+        if self.kind == "dots":
+            return [p[None] for p in self.points]
+        return [self.points[a:b] for a, b in zip(self.offsets[:-1], self.offsets[1:])]
+
+    def scaled(self, factor: float) -> "StrokeGroup":
+        """The same marks with coordinates and width multiplied by ``factor``."""
+        return dataclasses.replace(self, points=self.points * factor, width=self.width * factor)
+
+
+@dataclass
+class StrokesData:
+    """Marks as geometry, for the vector writers (DESIGN.md, "Marks for two targets").
+
+    Attributes
+    ----------
+    size : (int, int)
+        Width and height of the page in the pixels of the groups' coordinates.
+    groups : list of StrokeGroup
+        In paint order (later groups over earlier ones).
+    paper : (3,) tuple of float
+        Background colour, RGB 0..1.
+    dpi : float
+        Pixels per inch of the coordinates (the page's physical size).
+    """
+
+    size: tuple
+    groups: list = field(default_factory=list)
+    paper: tuple = (1.0, 1.0, 1.0)
+    dpi: float = 96.0
+
+    @property
+    def n_points(self) -> int:
+        return sum(len(g.points) for g in self.groups)
+
+    def layers(self) -> list:
+        """The layer names in order of first appearance."""
+        return list(dict.fromkeys(g.layer for g in self.groups))

@@ -38,6 +38,7 @@ class Composite(Node):
         "cut_ink": Input("Mask", required=False, multiple=True, description="Ink drawn after the cut faces (stipples, contours), in link order."),
         "fibers": Input("Texture", required=False, description="FiberRender's fibers."),
         "fiber_depth": Input("Texture", required=False, description="FiberRender's depth, for depth-sorted compositing."),
+        "fiber_color": Input("Texture", required=False, description="FiberRender's colour by orientation (screen and custom styles; print stays black)."),
         "gbuffer": Input("GBuffer", required=False, description="The surfaces that may hide fibers."),
     }
     outputs = {"image": Output("Image", "The composed RGBA8 image.")}
@@ -64,7 +65,7 @@ class Composite(Node):
             return (0.0, 0.0, 0.0)
         return tuple(p.ink)
 
-    def run(self, ctx, layers, cut=None, cut_ink=(), fibers=None, fiber_depth=None, gbuffer=None):
+    def run(self, ctx, layers, cut=None, cut_ink=(), fibers=None, fiber_depth=None, gbuffer=None, fiber_color=None):
         p = self.params
         cut_ink = list(cut_ink or [])
         sources = list(layers) + cut_ink + [x for x in (cut, fibers) if x is not None]
@@ -75,7 +76,7 @@ class Composite(Node):
         out = ctx.texture(size, 4, "f1")
         with contextlib.ExitStack() as stack:
             img = out if factor == 1 else stack.enter_context(ctx.scratch(size, 4, "f1"))
-            self._compose(ctx, img, size, cam, layers, cut, cut_ink, fibers, fiber_depth, gbuffer)
+            self._compose(ctx, img, size, cam, layers, cut, cut_ink, fibers, fiber_depth, gbuffer, fiber_color)
             if factor > 1:
                 prog = ctx.program("composite_print", {"FACTOR": factor})
                 with ctx.target([out]), ctx.gpu.sampling((0, img, "nearest")):
@@ -83,7 +84,7 @@ class Composite(Node):
                     ctx.gpu.draw_fullscreen(prog)
         return {"image": TextureData(out, cam)}
 
-    def _compose(self, ctx, img, size, cam, layers, cut, cut_ink, fibers, fiber_depth, gbuffer) -> None:
+    def _compose(self, ctx, img, size, cam, layers, cut, cut_ink, fibers, fiber_depth, gbuffer, fiber_color=None) -> None:
         """The context pass and the fibers over it, into ``img``."""
         p = self.params
         binary = p.style == "print"
@@ -127,11 +128,17 @@ class Composite(Node):
                     fiber_depth.texture.use(1)
                 if gbuffer is not None:
                     gbuffer.normal.use(2)
+                colored = fiber_color is not None and not binary
+                if colored:
+                    fiber_color.texture.use(3)
                 ctx.gpu.set_uniforms(
                     fprog,
                     t_fibers=0,
                     t_fiber_depth=1,
                     t_normal=2,
+                    t_fiber_color=3,
+                    u_colored=colored,
+                    u_gray=not binary,
                     u_depth_sorted=sorted_,
                     u_has_surfaces=gbuffer is not None,
                     u_ink=tuple(p.fiber_ink),

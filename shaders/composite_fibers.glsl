@@ -6,7 +6,10 @@
 
 #if defined FRAGMENT_SHADER
 #include "lib/fiber_visibility.glsl"
-uniform sampler2D t_fibers;      // r: core ink, g: covered
+uniform sampler2D t_fibers;      // r: core ink, g: covered, b: the ink's gray (0 = full ink)
+uniform sampler2D t_fiber_color; // rgb: the core's colour by orientation, a: 1 where it has one
+uniform bool u_colored;          // t_fiber_color is linked (never in print style)
+uniform bool u_gray;             // grays apply (not in print style)
 uniform sampler2D t_fiber_depth; // eye depth of the fiber, mm
 uniform sampler2D t_normal;      // surfaces: w = eye depth, 0 = none
 uniform bool u_depth_sorted;
@@ -23,6 +26,12 @@ void main() {
     if (u_depth_sorted && u_has_surfaces) {
         if (!fiber_visible(texture(t_fiber_depth, uv).r, texture(t_normal, uv).w)) discard;
     }
-    f_color = vec4(f.r > 0.5 ? u_ink : u_paper, 1.0);
+    vec3 ink = u_ink;
+    if (u_colored) {
+        vec4 c = texture(t_fiber_color, uv);
+        if (c.a > 0.5) ink = c.rgb;
+    }
+    if (u_gray) ink = mix(ink, u_paper, f.b);
+    f_color = vec4(f.r > 0.5 ? ink : u_paper, 1.0);
 }
 #endif

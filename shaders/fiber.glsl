@@ -4,17 +4,35 @@
 // strip's core is ink; the rest is a white halo whose depth is pushed back with the
 // distance from the core, so a line cuts a gap into lines clearly behind it but not
 // into lines at about its own depth: dense bundles stay dark and merge.
+// Every bundle has its own style (width, core, halo depth, gray, line pattern, colour
+// by orientation), read per segment from the styles buffer; all bundles are drawn in
+// one pass into one depth buffer, so the halos work between bundles as within one.
 #include "lib/camera.glsl"
+
+// a bundle's style: 8 floats (see FiberRender.style_table)
+#define ST_WIDTH 0      // full strip width, framebuffer px
+#define ST_CORE 1       // fraction of the width that is ink
+#define ST_HALO 2       // mm the halo's edge is pushed back
+#define ST_GRAY 3       // 0 = full ink .. 1 = paper (screen output)
+#define ST_PATTERN 4    // 0 solid, 1 dashed, 2 dotted
+#define ST_COLOR 5      // 0 ink, 1 local orientation
+#define ST_PERIOD 6     // pattern period along the line, mm
+#define ST_ON 7         // inked fraction of a period
 
 #if defined VERTEX_SHADER
 layout(std430, binding = 0) readonly buffer Points { float pts[]; };     // xyz, tightly packed
 layout(std430, binding = 1) readonly buffer Segments { uint seg[]; };    // first point of each segment
-uniform float u_width;        // full strip width, framebuffer px
+layout(std430, binding = 2) readonly buffer SegmentData { float segdata[]; };  // arc length at the start (mm), bundle
+layout(std430, binding = 3) readonly buffer Styles { float style[]; };   // 8 floats a bundle
 uniform float u_near;
 uniform float u_far;
 uniform float u_depth_cue;    // width factor lost at the far end of the scene
 out float v_side;
 out float v_eye_depth;
+out float v_arc;
+flat out vec4 v_style;        // core, halo depth, gray, pattern
+flat out vec3 v_color;        // the core's colour (orientation), or -1: ink
+flat out vec2 v_period;       // period (mm), inked fraction
 
 vec3 point(uint i) { return vec3(pts[3u * i], pts[3u * i + 1u], pts[3u * i + 2u]); }
 
@@ -23,17 +41,21 @@ vec3 point(uint i) { return vec3(pts[3u * i], pts[3u * i + 1u], pts[3u * i + 2u]
 #endif
 void main() {
 #if INSTANCED
-    uint i0 = seg[gl_InstanceID];
+    uint k = uint(gl_InstanceID);
     int corner = gl_VertexID;
 #else
     // one draw of six vertices a segment (two triangles): a software rasteriser shades
     // vertices eight at a time, and an instance of four would leave half the lanes idle
-    uint i0 = seg[gl_VertexID / 6];
+    uint k = uint(gl_VertexID / 6);
     const int CORNERS[6] = int[6](0, 1, 2, 2, 1, 3);
     int corner = CORNERS[gl_VertexID % 6];
 #endif
-    vec4 ea = u_view * vec4(point(i0), 1.0);
-    vec4 eb = u_view * vec4(point(i0 + 1u), 1.0);
+    uint i0 = seg[k];
+    uint b = uint(segdata[2u * k + 1u]);
+    uint s0 = 8u * b;
+    vec3 pa = point(i0), pb = point(i0 + 1u);
+    vec4 ea = u_view * vec4(pa, 1.0);
+    vec4 eb = u_view * vec4(pb, 1.0);
     bool at_b = (corner & 1) == 1;
     float side = (corner & 2) == 2 ? 1.0 : -1.0;
     vec4 ca = u_proj * ea, cb = u_proj * eb;
@@ -46,35 +68,63 @@ void main() {
     vec4 c = at_b ? cb : ca;
     float depth = -e.z;
     float cue = 1.0 - u_depth_cue * clamp((depth - u_near) / max(u_far - u_near, 1e-6), 0.0, 1.0);
-    float hw = 0.5 * u_width * cue;
+    float hw = 0.5 * style[s0 + ST_WIDTH] * cue;
     // widen across the line, and reach half a width past each end so joints close
     vec2 offset = n * side * hw + d * (at_b ? 0.5 : -0.5) * hw;
     c.xy += offset / half_size * c.w;
     gl_Position = c;
     v_side = side;
     v_eye_depth = depth;
+    // the arc length (mm) along the line, carried on past its ends where the strip reaches
+    float seg_mm = distance(pa, pb);
+    float past = len > 1e-6 ? 0.5 * hw * seg_mm / len : 0.0;
+    v_arc = segdata[2u * k] + (at_b ? seg_mm + past : -past);
+    v_style = vec4(style[s0 + ST_CORE], style[s0 + ST_HALO], style[s0 + ST_GRAY], style[s0 + ST_PATTERN]);
+    vec3 dir = pb - pa;
+    float dl = length(dir);
+    v_color = style[s0 + ST_COLOR] > 0.5 ? (dl > 0.0 ? abs(dir) / dl : vec3(0.0)) : vec3(-1.0);
+    v_period = vec2(style[s0 + ST_PERIOD], style[s0 + ST_ON]);
 }
 #endif
 
 #if defined FRAGMENT_SHADER
-uniform float u_core;         // fraction of the width that is ink
-uniform float u_halo_depth;   // mm the halo's edge is pushed back
 in float v_side;
 in float v_eye_depth;
-layout(location = 0) out vec4 f_fiber;   // r: ink, g: covered (core or halo)
+in float v_arc;
+flat in vec4 v_style;
+flat in vec3 v_color;
+flat in vec2 v_period;
+layout(location = 0) out vec4 f_fiber;   // r: ink, g: covered (core or halo), b: gray (0 = full ink)
 layout(location = 1) out float f_depth;  // eye depth of the line, mm
+layout(location = 2) out vec4 f_color;   // rgb: the core's colour by orientation, a: 1 where it has one
 // the halo only ever pushes depth back: with a LESS test the rasteriser may reject a
 // fragment on its interpolated depth before shading it (conservative depth, GL 4.2)
 layout(depth_greater) out float gl_FragDepth;
+#ifndef SHARED_STYLE
+#define SHARED_STYLE 0
+#endif
+#if SHARED_STYLE
+// every bundle has the same core and halo depth: uniforms, as before bundles had styles
+uniform float u_core;
+uniform float u_halo_depth;
+#endif
 void main() {
+#if !SHARED_STYLE
+    float u_core = v_style.x, u_halo_depth = v_style.y;
+#endif
     float s = abs(v_side);
     bool core = s <= u_core;
+    if (core && v_style.w > 0.5) {
+        // a dashed or dotted line: no ink between the strokes (the halo stays beside them)
+        if (fract(v_arc / v_period.x) >= v_period.y) discard;
+    }
     float push = core ? 0.0 : (s - u_core) / max(1.0 - u_core, 1e-6) * u_halo_depth;
     // the projection of the point (0, 0, -(depth + push)) in eye space: its z and w only
     float z = -(v_eye_depth + push);
     vec2 zw = vec2(u_proj[2][2], u_proj[2][3]) * z + vec2(u_proj[3][2], u_proj[3][3]);
     gl_FragDepth = clamp(zw.x / zw.y * 0.5 + 0.5, 0.0, 1.0);
-    f_fiber = vec4(core ? 1.0 : 0.0, 1.0, 0.0, 1.0);
+    f_fiber = vec4(core ? 1.0 : 0.0, 1.0, core ? v_style.z : 0.0, 1.0);
     f_depth = v_eye_depth;
+    f_color = core && v_color.x >= 0.0 ? vec4(v_color, 1.0) : vec4(0.0);
 }
 #endif

@@ -21,11 +21,13 @@ def from_array_sequence(seq) -> tuple[np.ndarray, np.ndarray]:
     return points, lengths
 
 
-def streamlines_data(path: Path, points: np.ndarray, lengths: np.ndarray) -> StreamlinesData:
+def streamlines_data(path: Path, points: np.ndarray, lengths: np.ndarray, bundle=None, bundle_names=()) -> StreamlinesData:
     """The streamlines read from ``path``, less those with a NaN or infinite point
-    (with a warning); single-point streamlines are kept (they draw as dots)."""
+    (with a warning); single-point streamlines are kept (they draw as dots).
+    ``bundle`` (one index into ``bundle_names`` per streamline) follows the streamlines kept."""
     points = np.asarray(points, np.float32).reshape(-1, 3)
     lengths = np.asarray(lengths, np.int64)
+    bundle = None if bundle is None else np.asarray(bundle, np.int32)
     offsets = StreamlinesData.offsets_of(lengths)
     if len(lengths) and not np.all(np.isfinite(points)):
         bad = ~np.isfinite(points).all(axis=1)
@@ -34,8 +36,10 @@ def streamlines_data(path: Path, points: np.ndarray, lengths: np.ndarray) -> Str
         warnings.warn(f"{path}: dropped {int((~keep).sum())} streamlines with NaN or infinite points", DataWarning, stacklevel=4)
         parts = [points[o : o + n] for o, n, k in zip(offsets, lengths, keep) if k]
         lengths = lengths[keep]
+        bundle = None if bundle is None else bundle[keep]
         points = np.concatenate(parts) if parts else np.zeros((0, 3), np.float32)
         offsets = StreamlinesData.offsets_of(lengths)
     if len(lengths) == 0:
         warnings.warn(f"{path}: holds no streamlines", DataWarning, stacklevel=4)
-    return StreamlinesData(np.ascontiguousarray(points), offsets, lengths, source=str(path))
+    return StreamlinesData(np.ascontiguousarray(points), offsets, lengths, source=str(path),
+                           bundle=bundle, bundle_names=tuple(bundle_names))
