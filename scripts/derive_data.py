@@ -38,9 +38,12 @@ Outputs (all in RAS+ millimetre world space of the template)
   the fitted streamlines leave it (almost) empty.
 * ``bundles/{af_l,cst_r,cc_forceps_major}.trk`` (nibabel TRK, reference = t1
   grid), ``bundles/all_bundles.trx`` (TRX, groups af_l / cst_r /
-  cc_forceps_major) and ``bundles/all_bundles.tck`` (MRtrix).  The bundles are
-  all five subjects combined, moved by ONE small regularised 12-parameter
-  affine (fitted here) that maximises the mean trilinear WM probability.
+  cc_forceps_major) and ``bundles/all_bundles.tck`` (MRtrix).  Each bundle is
+  the five subjects' bundles registered to one reference subject (dipy SLR,
+  affine), so it is one coherent tract; all are then moved by ONE regularised
+  12-parameter affine (fitted here, maximising the mean trilinear WM
+  probability) and a smooth Gaussian-RBF warp that brings the points into the
+  brain mask; streamlines still more than 10 % outside are dropped.
 * ``provenance.json`` and ``PROVENANCE.md``.
 """
 
@@ -86,6 +89,7 @@ BUNDLES = {  # output name -> name inside minimal_bundles.zip
 SUBJECTS = [f"sub_{i}" for i in range(1, 6)]
 
 CROP_MARGIN = 6        # voxels around the brain bounding box
+CROP_AT_LEAST = (np.array([20, 21, 0]), np.array([177, 214, 171]))  # voxel box, see crop_volumes
 SKULL_MARGIN = 18      # voxels around the brain bounding box for the skull grid
 SKULL_INNER_MM = 4.0   # shell starts this far outside the closed brain
 SKULL_OUTER_MM = 10.0  # ... and ends this far out
@@ -101,12 +105,34 @@ SURF_TAUBIN_STEPS = 10
 SURF_TAUBIN_LAMBDA = 0.5
 SURF_TAUBIN_MU = -0.53
 
+# Each bundle of the other subjects is registered to this subject's bundle (dipy SLR,
+# affine), so a bundle is one coherent tract in one subject's space.
+REF_SUBJECT = "sub_4"
+ADJACENCY_MM = 5.0     # dipy bundle_adjacency threshold reported in the provenance
+
 # Fit bounds: translation (mm), rotation (deg), log-scale, shear.
-FIT_BOUNDS = [(-15, 15)] * 3 + [(-10, 10)] * 3 + [(np.log(0.85), np.log(1.15))] * 3 \
+FIT_BOUNDS = [(-25, 25)] * 3 + [(-10, 10)] * 3 + [(np.log(0.85), np.log(1.15))] * 3 \
     + [(-0.10, 0.10)] * 3
-FIT_SCALE = np.array([15] * 3 + [10] * 3 + [0.15] * 3 + [0.1] * 3, float)
+FIT_SCALE = np.array([25] * 3 + [10] * 3 + [0.15] * 3 + [0.1] * 3, float)
 FIT_REG = 0.02         # weight of sum((p / FIT_SCALE)^2)
 FIT_MASK_WEIGHT = 2.0  # weight of the mean brain-mask term
+
+# Smooth non-rigid touch-up after the affine: a displacement field of Gaussian radial
+# basis functions on a lattice, fitted so that points lie WARP_MARGIN_MM inside the
+# brain mask (squared hinge on the smoothed signed distance), drawn a little towards
+# white matter, with the mean squared displacement and its mean squared gradient
+# (Jacobian - I) penalised.
+WARP_SIGMA_MM = 10.0
+WARP_SPACING_MM = 8.0
+WARP_MARGIN_MM = 1.5
+WARP_WM_WEIGHT = 0.5
+WARP_DISP_WEIGHT = 0.02
+WARP_GRAD_WEIGHT = 20.0
+WARP_MAXITER = 200
+
+# What every bundled streamline must meet (tests/test_bundled_data.py checks it too).
+GROWN_MM = 2.0         # the brain mask grown by this much
+MAX_OUTSIDE = 0.10     # most a streamline may have of its points outside the mask
 
 
 # ---------------------------------------------------------------- helpers
@@ -251,17 +277,60 @@ def locate_sources():
 
 
 def load_bundles(zip_path: Path):
-    """Return {name: list of (N,3) float32 arrays}, subjects concatenated in order."""
+    """Return {name: {subject: list of (N,3) float64 arrays}}."""
     out = {}
     with zipfile.ZipFile(zip_path) as zf:
         for name, zname in BUNDLES.items():
-            sl = []
+            out[name] = {}
             for sub in SUBJECTS:
                 buf = io.BytesIO(zf.read(f"{sub}/{zname}.trk"))
                 trk = TrkFile.load(buf)
-                sl.extend(np.asarray(s, np.float32) for s in trk.streamlines)
-            out[name] = sl
+                out[name][sub] = [np.asarray(s, np.float64) for s in trk.streamlines]
     return out
+
+
+def mean_adjacency(per_subject):
+    """Mean dipy bundle_adjacency (ADJACENCY_MM) over all pairs of subjects."""
+    from dipy.segment.bundles import bundle_adjacency
+
+    subs = list(per_subject)
+    vals = [bundle_adjacency(per_subject[a], per_subject[b], ADJACENCY_MM)
+            for i, a in enumerate(subs) for b in subs[i + 1:]]
+    return round(float(np.mean(vals)), 3)
+
+
+def register_subjects(raw):
+    """Register each subject's bundle to REF_SUBJECT's same bundle (dipy SLR, affine).
+
+    The minimal bundles of the five subjects sit in five different spaces (the same
+    bundle's centroid moves by up to 50 mm between subjects), so laid over each other
+    they are five tracts, not one.  Returns ({name: streamlines, subjects in order},
+    {name: {subject: 4x4}}, {name: adjacency before}, {name: adjacency after}).
+    """
+    from dipy.align.streamlinear import StreamlineLinearRegistration
+
+    out, mats, adj_before, adj_after = {}, {}, {}, {}
+    for name, per in raw.items():
+        moved, mats[name] = {}, {}
+        for sub in SUBJECTS:
+            if sub == REF_SUBJECT:
+                a = np.eye(4)
+            else:
+                slr = StreamlineLinearRegistration(x0="affine", num_threads=1)
+                a = slr.optimize(static=per[REF_SUBJECT], moving=per[sub]).matrix
+            mats[name][sub] = a
+        # From the reference subject's space to the subjects' average one (mean of the
+        # inverse registrations), where the raw bundles roughly sit in template space:
+        # the reference alone sits some 25 mm off (its forceps major would cross the
+        # midline 28 mm in front of the splenium after the template fit).
+        avg = np.mean([np.linalg.inv(mats[name][sub]) for sub in SUBJECTS], axis=0)
+        for sub in SUBJECTS:
+            mats[name][sub] = avg @ mats[name][sub]
+            moved[sub] = [apply_affine(mats[name][sub], s) for s in per[sub]]
+        adj_before[name] = mean_adjacency(per)
+        adj_after[name] = mean_adjacency(moved)
+        out[name] = [s for sub in SUBJECTS for s in moved[sub]]
+    return out, mats, adj_before, adj_after
 
 
 # ---------------------------------------------------------------- volumes
@@ -318,6 +387,10 @@ def crop_volumes(vols, info, pts):
     aff0 = vols["full_affine"]
     lo = np.maximum(vols["bbox_lo"] - CROP_MARGIN, 0)
     hi = np.minimum(vols["bbox_hi"] + CROP_MARGIN + 1, np.array(vols["full_mask"].shape))
+    # at least the grid of the first release (then the streamline tops reached 10 mm
+    # above the brain and stretched it upwards): the volumes stay byte for byte the same
+    lo = np.minimum(lo, CROP_AT_LEAST[0])
+    hi = np.maximum(hi, CROP_AT_LEAST[1])
     ijk = world_to_vox(aff0, pts)
     lo = np.minimum(lo, np.floor(ijk.min(0)).astype(int) - 2)
     hi = np.maximum(hi, np.ceil(ijk.max(0)).astype(int) + 3)
@@ -359,17 +432,157 @@ def fit_affine(bundles, vols):
     return params_to_affine(p, centre), p, centre, history
 
 
+def fit_warp(bundles, vols):
+    """Smooth displacement field u(x) = sum_k c_k exp(-|x - x_k|^2 / 2 s^2) (Gaussian RBF
+    on a WARP_SPACING_MM lattice around the points) that brings points into the brain.
+
+    Cost (L-BFGS-B, analytic gradient), means over all points x_i:
+      mean max(0, d(x_i + u_i) + WARP_MARGIN_MM)^2      d: smoothed signed distance to
+                                                        the brain mask, > 0 outside
+      - WARP_WM_WEIGHT * mean WM(x_i + u_i)            WM smoothed (1.5 mm)
+      + WARP_DISP_WEIGHT * mean |u_i|^2 + WARP_GRAD_WEIGHT * mean |grad u(x_i)|^2
+    Returns the moved bundles and a summary (displacements, Jacobian determinants).
+    """
+    import scipy.sparse as sp
+
+    aff0 = vols["full_affine"]
+    inv = np.linalg.inv(aff0)
+    mask = vols["full_mask"]
+    sd = (ndi.distance_transform_edt(~mask) - ndi.distance_transform_edt(mask)).astype(np.float32)
+    sd = ndi.gaussian_filter(sd, 1.0)
+    wm = ndi.gaussian_filter(vols["full_wm"], 1.5)
+    fields = [sd, *np.gradient(sd), wm, *np.gradient(wm)]
+
+    names = list(bundles)
+    x = np.concatenate([s for n in names for s in bundles[n]]).astype(np.float64)
+    n_pts, sig = len(x), WARP_SIGMA_MM
+    lo, hi = x.min(0) - 2 * sig, x.max(0) + 2 * sig
+    axes = [np.arange(a, b + WARP_SPACING_MM, WARP_SPACING_MM) for a, b in zip(lo, hi)]
+    nodes = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+    tree = cKDTree(x)
+    nodes = nodes[tree.query_ball_point(nodes, 3 * sig, return_length=True) > 0]
+    k = len(nodes)
+    pairs = tree.sparse_distance_matrix(cKDTree(nodes), 3 * sig, output_type="coo_matrix")
+    r, c = pairs.row, pairs.col
+    order = np.lexsort((c, r))  # a fixed order of the non-zeros
+    r, c = r[order], c[order]
+    diff = x[r] - nodes[c]
+    w = np.exp(-(diff ** 2).sum(1) / (2 * sig ** 2))
+    phi = sp.csr_matrix((w, (r, c)), shape=(n_pts, k))
+    dphi = [sp.csr_matrix((-diff[:, b] / sig ** 2 * w, (r, c)), shape=(n_pts, k))
+            for b in range(3)]
+
+    def at(y):
+        ijk = (y @ inv[:3, :3].T + inv[:3, 3]).T
+        return [ndi.map_coordinates(f, ijk, order=1, mode="nearest") for f in fields]
+
+    def cost(flat):
+        cm = flat.reshape(k, 3)
+        u = phi @ cm
+        d, dx, dy, dz, wv, wx, wy, wz = at(x + u)
+        h = np.maximum(d + WARP_MARGIN_MM, 0.0)
+        jac = [dm @ cm for dm in dphi]
+        f = ((h ** 2).mean() - WARP_WM_WEIGHT * wv.mean()
+             + WARP_DISP_WEIGHT * (u ** 2).sum(1).mean()
+             + WARP_GRAD_WEIGHT * sum(float((j ** 2).sum()) for j in jac) / n_pts)
+        g = (2 * h[:, None] * np.stack([dx, dy, dz], 1)
+             - WARP_WM_WEIGHT * np.stack([wx, wy, wz], 1) + 2 * WARP_DISP_WEIGHT * u) / n_pts
+        grad = phi.T @ g
+        for dm, j in zip(dphi, jac):
+            grad = grad + (2 * WARP_GRAD_WEIGHT / n_pts) * (dm.T @ j)
+        return f, np.asarray(grad).ravel()
+
+    f0 = cost(np.zeros(k * 3))[0]
+    res = minimize(cost, np.zeros(k * 3), jac=True, method="L-BFGS-B",
+                   options={"maxiter": WARP_MAXITER})
+    cm = res.x.reshape(k, 3)
+    u = phi @ cm
+    jac = np.stack([dm @ cm for dm in dphi], 2)  # du_a / dx_b
+    det = np.linalg.det(np.eye(3)[None] + jac)
+    y = x + u
+    out, i = {}, 0
+    for n in names:
+        out[n] = []
+        for s in bundles[n]:
+            out[n].append(y[i:i + len(s)])
+            i += len(s)
+    mag = np.linalg.norm(u, axis=1)
+    info = {
+        "description": "Gaussian RBF displacement field (sigma "
+                       f"{WARP_SIGMA_MM:g} mm, lattice {WARP_SPACING_MM:g} mm, {k} control "
+                       "points near the streamlines), L-BFGS-B; cost = mean squared hinge "
+                       f"of (signed distance to the brain mask + {WARP_MARGIN_MM:g} mm) - "
+                       f"{WARP_WM_WEIGHT:g} x mean WM probability + {WARP_DISP_WEIGHT:g} x "
+                       f"mean |u|^2 + {WARP_GRAD_WEIGHT:g} x mean |grad u|^2",
+        "control_points": int(k), "iterations": int(res.nit),
+        "cost_before": round(float(f0), 5), "cost_after": round(float(res.fun), 5),
+        "displacement_mm_mean": round(float(mag.mean()), 3),
+        "displacement_mm_max": round(float(mag.max()), 3),
+        "points_moved_over_1mm": int((mag > 1.0).sum()),
+        "jacobian_det_min": round(float(det.min()), 3),
+        "jacobian_det_max": round(float(det.max()), 3),
+    }
+    return out, info
+
+
+def outside_fraction(mask_grown, mask, aff, sl):
+    """Per streamline: fraction of points outside ``mask`` (nearest voxel); and
+    whether each point lies in ``mask_grown``."""
+    per = np.array([1.0 - inside_mask(mask, aff, s).mean() for s in sl])
+    grown = inside_mask(mask_grown, aff, np.concatenate(sl))
+    return per, grown
+
+
 def fractions(bundles, mask, wm, aff):
+    grown = ndi.distance_transform_edt(~mask) <= GROWN_MM
     out = {}
     for name, sl in bundles.items():
         x = np.concatenate(sl).astype(np.float64)
+        per, in_grown = outside_fraction(grown, mask, aff, sl)
         out[name] = {
+            "n_streamlines": int(len(sl)),
             "n_points": int(len(x)),
             "in_brain_mask": round(float(inside_mask(mask, aff, x).mean()), 4),
+            f"in_brain_mask_grown_{GROWN_MM:g}mm": round(float(in_grown.mean()), 4),
+            f"streamlines_over_{int(MAX_OUTSIDE * 100)}pct_outside_mask":
+                int((per > MAX_OUTSIDE).sum()),
+            "largest_fraction_of_a_streamline_outside_mask": round(float(per.max()), 3),
             "in_wm_prob_gt_0.5": round(float((sample(wm, aff, x) > 0.5).mean()), 4),
             "mean_wm_prob": round(float(sample(wm, aff, x).mean()), 4),
         }
     return out
+
+
+def landmarks(bundles):
+    """Where the fitted tracts run, to compare with the template's anatomy (mm)."""
+    fm = np.concatenate(bundles["cc_forceps_major"]).astype(float)
+    cst = np.concatenate(bundles["cst_r"]).astype(float)
+    af = np.concatenate(bundles["af_l"]).astype(float)
+    mid = fm[np.abs(fm[:, 0]) < 3]
+    cap = cst[np.abs(cst[:, 2] - 5) < 3]
+    top = cst[cst[:, 2] > 50]
+    r = lambda v: [round(float(x), 1) for x in v]  # noqa: E731
+    return {
+        "forceps_major_midline_crossing_yz": r(mid[:, 1:].mean(0)),
+        "forceps_major_most_posterior_y": round(float(fm[:, 1].min()), 1),
+        "cst_r_at_z5_xy": r(cap[:, :2].mean(0)),
+        "cst_r_above_z50_mean_xyz": r(top.mean(0)) if len(top) else None,
+        "cst_r_highest_z": round(float(cst[:, 2].max()), 1),
+        "af_l_y_range": r([af[:, 1].min(), af[:, 1].max()]),
+        "af_l_mean_x": round(float(af[:, 0].mean()), 1),
+    }
+
+
+def drop_unfitted(bundles, vols):
+    """Drop streamlines with more than MAX_OUTSIDE of their points outside the mask."""
+    mask, aff0 = vols["full_mask"], vols["full_affine"]
+    grown = ndi.distance_transform_edt(~mask) <= GROWN_MM
+    kept, dropped = {}, {}
+    for name, sl in bundles.items():
+        per, _ = outside_fraction(grown, mask, aff0, sl)
+        kept[name] = [s for s, f in zip(sl, per) if f <= MAX_OUTSIDE]
+        dropped[name] = int(len(sl) - len(kept[name]))
+    return kept, dropped
 
 
 # ---------------------------------------------------------------- synthetic
@@ -638,14 +851,36 @@ def main() -> int:
 
     vols, vol_info = build_volumes(src)
 
-    # Bundles and the shared affine fit (on the full template grid).
-    bundles = load_bundles(src["minimal_bundles"])
+    # Bundles: subjects registered to REF_SUBJECT, then the shared affine fit and the
+    # smooth warp into the brain (on the full template grid).
+    raw = load_bundles(src["minimal_bundles"])
     full_mask, full_wm, aff0 = vols["full_mask"], vols["full_wm"], vols["full_affine"]
-    before = fractions(bundles, full_mask, full_wm, aff0)
+    overlay = {n: [s for sub in SUBJECTS for s in per[sub]] for n, per in raw.items()}
+    before = fractions(overlay, full_mask, full_wm, aff0)
+    bundles, slr_mats, adj_before, adj_after = register_subjects(raw)
+    registered = fractions(bundles, full_mask, full_wm, aff0)
     A, params, centre, history = fit_affine(bundles, vols)
-    fitted = {n: [apply_affine(A, s.astype(np.float64)).astype(np.float32) for s in sl]
-              for n, sl in bundles.items()}
+    affined = {n: [apply_affine(A, s) for s in sl] for n, sl in bundles.items()}
+    after_affine = fractions(affined, full_mask, full_wm, aff0)
+    warped, warp_info = fit_warp(affined, vols)
+    after_warp = fractions(warped, full_mask, full_wm, aff0)
+    kept, dropped = drop_unfitted(warped, vols)
+    fitted = {n: [s.astype(np.float32) for s in sl] for n, sl in kept.items()}
     after = fractions(fitted, full_mask, full_wm, aff0)
+    bundle_steps = {
+        "overlay_of_five_subjects_as_before": before,
+        "subjects_registered": registered,
+        "after_affine": after_affine,
+        "after_warp": after_warp,
+        "final_after_dropping": after,
+        "dropped_streamlines": dropped,
+        "adjacency_between_subjects_before": adj_before,
+        "adjacency_between_subjects_after_slr": adj_after,
+        "slr_matrices": {n: {sub: np.round(a, 6).tolist() for sub, a in m.items()}
+                         for n, m in slr_mats.items()},
+        "warp": warp_info,
+        "landmarks": landmarks(fitted),
+    }
     ext_pts = np.concatenate([np.concatenate(v) for v in fitted.values()]).astype(float)
     aff = crop_volumes(vols, vol_info, ext_pts)
     shape = vols["t1"].shape
@@ -680,12 +915,14 @@ def main() -> int:
                 OUT / "synthetic/tumour_synthetic.nii.gz")
 
     write_provenance(src, vol_info, shape, aff, before, after, A, params, centre,
-                     history, outside_grid, groups, skull_info, tumour_info, surface_info)
+                     history, outside_grid, groups, skull_info, tumour_info, surface_info,
+                     bundle_steps)
     total = sum(p.stat().st_size for p in OUT.rglob("*") if p.is_file())
     print(f"wrote {OUT} ({total / 1e6:.2f} MB)")
     for k in before:
         print(f"  {k:18s} brain {before[k]['in_brain_mask']:.3f} -> {after[k]['in_brain_mask']:.3f}"
               f"   wm>0.5 {before[k]['in_wm_prob_gt_0.5']:.3f} -> {after[k]['in_wm_prob_gt_0.5']:.3f}")
+    print("  dropped:", dropped, " warp:", warp_info["displacement_mm_max"], "mm max")
     print("  tumour points inside:", tumour_info["streamline_points_inside"])
     return 0
 
@@ -719,21 +956,24 @@ OUTPUT_DESCRIPTIONS = {
                                          "outside the closed brain mask, larger grid", True),
     "synthetic/tumour_synthetic.nii.gz": ("SYNTHETIC tumour mask (1 = tumour), lumpy "
                                           "blob in right WM beside CST_R", True),
-    "bundles/af_l.trk": ("dipy minimal_bundles AF_L, 5 subjects (250 streamlines), "
-                         "shared fitted affine applied; TRK reference = t1 grid", False),
-    "bundles/cst_r.trk": ("dipy minimal_bundles CST_R, 5 subjects (250 streamlines), "
-                          "shared fitted affine applied", False),
+    "bundles/af_l.trk": ("dipy minimal_bundles AF_L, 5 subjects registered to "
+                         f"{REF_SUBJECT} (SLR), fitted affine + smooth warp; TRK "
+                         "reference = t1 grid", False),
+    "bundles/cst_r.trk": ("dipy minimal_bundles CST_R, 5 subjects registered to "
+                          f"{REF_SUBJECT} (SLR), fitted affine + smooth warp", False),
     "bundles/cc_forceps_major.trk": ("dipy minimal_bundles CC_ForcepsMajor, 5 subjects "
-                                     "(250 streamlines), shared fitted affine applied",
-                                     False),
-    "bundles/all_bundles.trx": ("all 750 streamlines, TRX groups af_l/cst_r/"
+                                     f"registered to {REF_SUBJECT} (SLR), fitted affine "
+                                     "+ smooth warp", False),
+    "bundles/all_bundles.trx": ("all three bundles, TRX groups af_l/cst_r/"
                                 "cc_forceps_major, reference = t1 grid", False),
-    "bundles/all_bundles.tck": ("all 750 streamlines, MRtrix .tck (RAS mm)", False),
+    "bundles/all_bundles.tck": ("all three bundles (af_l, cst_r, cc_forceps_major in "
+                                "that order), MRtrix .tck (RAS mm)", False),
 }
 
 
 def write_provenance(src, vol_info, shape, aff, before, after, A, params, centre,
-                     history, outside_grid, groups, skull_info, tumour_info, surface_info):
+                     history, outside_grid, groups, skull_info, tumour_info, surface_info,
+                     bundle_steps):
     tpl_src = {k: {"file": p.name, "sha256": sha256(p)}
                for k, p in src["templates"].items()}
     mb = src["minimal_bundles"]
@@ -778,6 +1018,22 @@ def write_provenance(src, vol_info, shape, aff, before, after, A, params, centre
         "volumes": {"grid_shape": list(shape), "affine": np.round(aff, 6).tolist(), **vol_info,
                     "probability_encoding": "uint8 with scl_slope=1/255 (float32); "
                     "get_fdata() max is 1.00000006 in float64, exactly 1.0 in float32"},
+        "bundle_registration": {
+            "description": "each bundle of every other subject registered to "
+                           f"{REF_SUBJECT}'s same bundle with dipy "
+                           "StreamlineLinearRegistration (x0='affine', bundle minimum "
+                           "distance metric, num_threads=1); bundles_adjacency: dipy "
+                           f"bundle_adjacency at {ADJACENCY_MM:g} mm, mean over the 10 "
+                           "pairs of subjects; then the average of the inverse "
+                           "registrations takes each bundle from the reference's space "
+                           "to the subjects' average space (matrices below include it)",
+            "reference_subject": REF_SUBJECT,
+            "adjacency_between_subjects_before": bundle_steps[
+                "adjacency_between_subjects_before"],
+            "adjacency_between_subjects_after": bundle_steps[
+                "adjacency_between_subjects_after_slr"],
+            "matrices_moving_to_reference": bundle_steps["slr_matrices"],
+        },
         "bundle_fit": {
             "description": "one 12-parameter affine shared by all bundles "
                            "(T(c+t) Rz Ry Rx S H T(-c)), L-BFGS-B, coarse-to-fine "
@@ -785,7 +1041,7 @@ def write_provenance(src, vol_info, shape, aff, before, after, A, params, centre
                            "WM probability + 2 * mean brain-mask value of all "
                            "streamline points, minus a small quadratic penalty "
                            "towards identity; fitted on the full (uncropped) grid",
-            "bounds": {"translation_mm": 15, "rotation_deg": 10, "scale": [0.85, 1.15],
+            "bounds": {"translation_mm": 25, "rotation_deg": 10, "scale": [0.85, 1.15],
                        "shear": 0.10},
             "centre_mm": centre.tolist(),
             "params": {"translation_mm": np.round(params[0:3], 4).tolist(),
@@ -795,10 +1051,21 @@ def write_provenance(src, vol_info, shape, aff, before, after, A, params, centre
             "affine_world_to_world": np.round(A, 6).tolist(),
             "stages": history,
             "fractions_before": before,
+            "fractions_subjects_registered": bundle_steps["subjects_registered"],
+            "fractions_after_affine": bundle_steps["after_affine"],
+            "warp": bundle_steps["warp"],
+            "fractions_after_warp": bundle_steps["after_warp"],
+            "dropped_streamlines": bundle_steps["dropped_streamlines"],
+            "landmarks_after": bundle_steps["landmarks"],
             "fractions_after": after,
             "fraction_definitions": "in_brain_mask: nearest-voxel lookup in "
-                                    "brain_mask; in_wm_prob_gt_0.5: trilinear WM "
-                                    "probability > 0.5",
+                                    "brain_mask; in_brain_mask_grown_2mm: nearest "
+                                    "voxel within 2 mm (Euclidean distance transform) "
+                                    "of the brain mask; streamlines_over_10pct_outside_"
+                                    "mask: streamlines with more than 10 % of their "
+                                    "points outside brain_mask; in_wm_prob_gt_0.5: "
+                                    "trilinear WM probability > 0.5; fractions_before: "
+                                    "the five subjects raw, before any fit",
             "points_outside_t1_grid_after": outside_grid,
         },
         "trx_groups": groups,
@@ -821,18 +1088,56 @@ def write_provenance(src, vol_info, shape, aff, before, after, A, params, centre
     (OUT / "PROVENANCE.md").write_text(provenance_md(prov))
 
 
+def _at_bounds(p):
+    """A sentence naming the fitted affine's parameters that ended on their bounds."""
+    names = [f"translation {'xyz'[i]} ({v:g} mm)" for i, v in enumerate(p["translation_mm"])
+             if abs(abs(v) - FIT_BOUNDS[i][1]) < 1e-3]
+    names += [f"scale {'xyz'[i]} ({v:g})" for i, v in enumerate(p["scale_xyz"])
+              if min(abs(np.log(v) - b) for b in FIT_BOUNDS[6 + i]) < 1e-4]
+    if not names:
+        return ""
+    return ("\n  On their bounds: " + ", ".join(names) + "; the landmarks below show "
+            "where the tracts run with them.")
+
+
+def _adj(d):
+    return ", ".join(f"{k} {v:.2f}" for k, v in d.items())
+
+
+def _dropped(d):
+    if not any(d.values()):
+        return "none (" + ", ".join(f"{k} 0" for k in d) + ")"
+    return ", ".join(f"{k} {v}" for k, v in d.items())
+
+
 def _fmt_matrix(a):
     return "\n".join("    [" + ", ".join(f"{v: .6f}" for v in row) + "]" for row in a)
 
 
 def provenance_md(prov) -> str:
     bf = prov["bundle_fit"]
+    br = prov["bundle_registration"]
+    lm = bf["landmarks_after"]
+    wp = bf["warp"]
+    g_key = f"in_brain_mask_grown_{GROWN_MM:g}mm"
+    o_key = f"streamlines_over_{int(MAX_OUTSIDE * 100)}pct_outside_mask"
     rows = []
     for k in bf["fractions_before"]:
-        b, a = bf["fractions_before"][k], bf["fractions_after"][k]
-        rows.append(f"| {k} | {b['n_points']} | {b['in_brain_mask']:.3f} | "
-                    f"{a['in_brain_mask']:.3f} | {b['in_wm_prob_gt_0.5']:.3f} | "
-                    f"{a['in_wm_prob_gt_0.5']:.3f} |")
+        b, m, a = (bf["fractions_before"][k], bf["fractions_after_affine"][k],
+                   bf["fractions_after"][k])
+        rows.append(f"| {k} | {a['n_streamlines']} | {b['in_brain_mask']:.3f} | "
+                    f"{m['in_brain_mask']:.3f} | {a['in_brain_mask']:.3f} | "
+                    f"{b[g_key]:.3f} | {a[g_key]:.3f} | {b[o_key]} | {a[o_key]} | "
+                    f"{b['in_wm_prob_gt_0.5']:.3f} | {a['in_wm_prob_gt_0.5']:.3f} |")
+
+    def _total(fr, key):
+        n = sum(v["n_points"] for v in fr.values())
+        return sum(v[key] * v["n_points"] for v in fr.values()) / n
+
+    tot = {"grown_before": _total(bf["fractions_before"], g_key),
+           "grown_after": _total(bf["fractions_after"], g_key),
+           "bad_before": sum(v[o_key] for v in bf["fractions_before"].values()),
+           "bad_after": sum(v[o_key] for v in bf["fractions_after"].values())}
     files = "\n".join(
         f"| `{rel}` | {'**yes**' if f['synthetic'] else 'no'} | {f['bytes']} | "
         f"{f['description']} |" for rel, f in prov["files"].items())
@@ -871,8 +1176,11 @@ Machine-readable details, including SHA-256 of every file: `provenance.json`.
   {v['t1_zero_fraction']*100:.1f} % of voxels are 0), so intensities are copied
   unchanged (uint8, 0..255). All volumes are cropped to the brain bounding box
   plus {CROP_MARGIN} voxels (clipped to the original grid; the brainstem reaches its
-  inferior edge), extended where needed so that every fitted streamline point
-  lies inside the grid (zero padding beyond the original template grid:
+  inferior edge), extended to at least the grid of the first release (voxels
+  {CROP_AT_LEAST[0].tolist()} to {CROP_AT_LEAST[1].tolist()}: 10 voxels more above the brain, where
+  that release's streamlines reached, kept so that the volumes stay the same)
+  and where needed so that every fitted streamline point lies inside the grid
+  (zero padding beyond the original template grid:
   {"yes" if v['zero_padded_beyond_original_grid'] else "not needed"}).
   The affine is shifted so world coordinates are unchanged. RAS+, 1 mm.
   Grid {v['grid_shape']}, affine origin {v['affine'][0][3]}, {v['affine'][1][3]}, {v['affine'][2][3]}.
@@ -892,26 +1200,67 @@ Machine-readable details, including SHA-256 of every file: `provenance.json`.
   {"yes" if bs['closed_manifold'] else "no"}, enclosed volume {bs['enclosed_volume_ml']} ml;
   world RAS mm from {bs['extent_mm_min']} to {bs['extent_mm_max']}.
   Point set float32, triangles int32, both gzip base64 encoded.
-* **Bundles**: the 5 subjects of each bundle are concatenated (250 streamlines
-  per bundle, 750 in all). They sit only roughly in template space, so ONE
-  12-parameter affine shared by all bundles was fitted (bounded: translation
-  <= 15 mm, rotation <= 10 deg, scale 0.85..1.15, shear <= 0.1; small quadratic
-  penalty towards identity) maximising mean trilinear WM probability
-  (+ 2 x mean brain-mask value) over all points, coarse-to-fine. Fitted
-  world-to-world affine (applied to all streamlines, RAS mm):
+* **Bundles**: the five subjects' bundles of dipy's minimal bundles sit in five
+  different spaces (the same bundle's centre moves by up to 50 mm between
+  subjects), so laid over each other they make five tracts, not one: dipy's
+  mean bundle adjacency between subjects ({ADJACENCY_MM:g} mm) is
+  {_adj(br['adjacency_between_subjects_before'])}. So each bundle is ONE coherent
+  set: every other subject's bundle was registered to **{br['reference_subject']}**'s
+  same bundle with dipy's streamline-based registration
+  (`StreamlineLinearRegistration`, affine, bundle minimum distance), which
+  raises that adjacency to {_adj(br['adjacency_between_subjects_after'])}; each
+  registered bundle is then moved from {br['reference_subject']}'s space into the five
+  subjects' average space (the mean of the inverse registrations), where the raw
+  bundles roughly sit in template space.
+  ({br['reference_subject']} was chosen over the other references tried by hand for
+  its higher adjacency after registration and its closer fit into the template's
+  white matter; its three bundles keep their relative placement, the others
+  join them bundle by bundle.)
+  Then ONE 12-parameter affine shared by all bundles was fitted (bounded:
+  translation <= 25 mm, rotation <= 10 deg, scale 0.85..1.15, shear <= 0.1;
+  small quadratic penalty towards identity) maximising mean trilinear WM
+  probability (+ 2 x mean brain-mask value) over all points, coarse-to-fine.
+  Fitted world-to-world affine (applied to all streamlines, RAS mm):
 
 {_fmt_matrix(bf['affine_world_to_world'])}
 
   Parameters about centre {bf['centre_mm']} mm: translation {bf['params']['translation_mm']} mm,
   rotation {bf['params']['rotation_deg_xyz']} deg, scale {bf['params']['scale_xyz']},
-  shear {bf['params']['shear_xy_xz_yz']}.
+  shear {bf['params']['shear_xy_xz_yz']}.{_at_bounds(bf['params'])}
 
-| bundle | points | in brain mask before | after | in WM (p>0.5) before | after |
-|---|---|---|---|---|---|
+  Last, a smooth non-rigid touch-up: a displacement field of Gaussian radial basis
+  functions (sigma {WARP_SIGMA_MM:g} mm on a {WARP_SPACING_MM:g} mm lattice,
+  {wp['control_points']} control points) fitted by L-BFGS-B so that points lie
+  {WARP_MARGIN_MM:g} mm inside the brain mask (squared hinge on the smoothed signed
+  distance), drawn a little towards white matter, with the mean squared
+  displacement and its mean squared gradient penalised. Mean displacement
+  {wp['displacement_mm_mean']} mm, largest {wp['displacement_mm_max']} mm
+  ({wp['points_moved_over_1mm']} points moved more than 1 mm); Jacobian
+  determinant of the map between {wp['jacobian_det_min']} and
+  {wp['jacobian_det_max']} at the points (no folding).
+  Streamlines with more than {int(MAX_OUTSIDE * 100)} % of their points outside the brain
+  mask after the warp are dropped: {_dropped(bf['dropped_streamlines'])}.
+
+| bundle | streamlines | in brain mask: raw | registered + affine | final | in mask grown {GROWN_MM:g} mm: raw | final | streamlines > {int(MAX_OUTSIDE * 100)} % outside: raw | final | in WM (p>0.5): raw | final |
+|---|---|---|---|---|---|---|---|---|---|---|
 {chr(10).join(rows)}
 
-  ("in brain mask": nearest voxel; "in WM": trilinear WM probability > 0.5.)
+  ("in brain mask": nearest voxel; "grown": within {GROWN_MM:g} mm of the mask
+  (Euclidean distance); "in WM": trilinear WM probability > 0.5; "raw":
+  dipy's files, the five subjects laid over each other, before any fit; the
+  first release shipped them after the shared affine alone: 97.4 % of the
+  points in the grown mask, its worst streamline 30 % outside.)
+  Over all bundles: {tot['grown_before']:.2%} of the points in the grown mask raw,
+  {tot['grown_after']:.2%} now; streamlines more than {int(MAX_OUTSIDE * 100)} % outside:
+  {tot['bad_before']} raw, {tot['bad_after']} now.
   Points outside the cropped T1 grid after the fit: {bf['points_outside_t1_grid_after']}.
+  Landmarks (RAS mm): the forceps major crosses the midline at y, z =
+  {lm['forceps_major_midline_crossing_yz']} (the template's splenium lies near y -40, z 15) and
+  reaches back to y {lm['forceps_major_most_posterior_y']}; CST_R passes z = 5 at x, y =
+  {lm['cst_r_at_z5_xy']} (posterior limb of the internal capsule), its points above
+  z = 50 average {lm['cst_r_above_z50_mean_xyz']} (motor cortex), its highest is at
+  z {lm['cst_r_highest_z']}; AF_L runs at mean x {lm['af_l_mean_x']} from y
+  {lm['af_l_y_range'][0]} to {lm['af_l_y_range'][1]}.
   The bundles are therefore *illustrative*, not an anatomically validated
   registration.
 
