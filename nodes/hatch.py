@@ -2,10 +2,12 @@
 from __future__ import annotations
 
 import math
+from contextlib import ExitStack
 from typing import Literal
 
 import numpy as np
 from pydantic import Field, field_validator
+from scipy import ndimage
 
 from inkgraph.node import Input, Node, NodeParams, Output
 from inkgraph.ports import TextureData
@@ -76,6 +78,8 @@ class HatchLayer(Node):
         objects: list[int] = Field(default_factory=list, description="Object ids to hatch; empty = all.")
         halo_thin: float = Field(0.9, ge=0, le=1, description="With a halo input: fraction of the line width lost where the halo is full.")
         halo_fade: float = Field(0.0, ge=0, le=1, description="With a halo input: how much lighter lines get where the halo is full.")
+        hysteresis: float = Field(0.02, ge=0, le=0.5, description="Occlusion band around each layer's threshold in which a line the occlusion selects keeps going (0: a hard threshold).")
+        min_length: float = Field(4.0, ge=0, le=100, description="Strokes shorter than this many line widths are not drawn (0: all are).")
 
         @field_validator("directions")
         @classmethod
@@ -100,6 +104,7 @@ class HatchLayer(Node):
         ink = ctx.texture(size, 1, "f1")
         guided = p.ao_guided and ao is not None
         octaves = p.zoom_adapt == "octaves"
+        strokes = p.min_length > 0 or (guided and p.hysteresis > 0)
         prog = ctx.program(
             "hatch",
             {
@@ -124,7 +129,11 @@ class HatchLayer(Node):
             bindings.append((1, ao.texture, "linear"))
         if halo is not None:
             bindings.append((2, halo.texture, "linear"))
-        with ctx.target([ink], clear=(0.0, 0.0, 0.0, 0.0)), ctx.gpu.sampling(*bindings):
+        region = gbuffer.region_of(p.objects)
+        with ExitStack() as stack:
+            state = stack.enter_context(ctx.scratch(size, 4, "f1")) if strokes else None
+            stack.enter_context(ctx.target([ink] + ([state] if strokes else []), clear=(0.0, 0.0, 0.0, 0.0)))
+            stack.enter_context(ctx.gpu.sampling(*bindings))
             spacing, blend = self.spacing_mm(cam)
             growth = -1.0 if blend < 0 else growth_for_fraction(blend)
             ctx.gpu.set_uniforms(
@@ -150,15 +159,66 @@ class HatchLayer(Node):
                 u_dark=p.dark,
                 u_dark_gain=p.dark_gain,
                 u_objects=mask.tobytes(),
+                u_hysteresis=p.hysteresis if guided and strokes else 0.0,
             )
             # background and unselected objects get no ink: only the selected objects' region is shaded
-            region = gbuffer.region_of(p.objects)
             ctx.gpu.draw_fullscreen(prog, region)
+            if strokes:
+                self._strokes(ctx, ink, state, region, size, p.min_length * p.width * cam.pixel_scale)
         return {"ink": TextureData(ink, cam, display="ink", region=region)}
 
     def screen_margin(self, camera) -> float:
         p = self.params
-        return p.width * camera.pixel_scale / 0.97449536 * (1.0 + p.dark_gain) + 2.0
+        # a stroke reaching a tile's core from its edge is at least the margin long, so
+        # the minimum length judges it the same in the tile as in the whole frame
+        return p.width * camera.pixel_scale / 0.97449536 * (1.0 + p.dark_gain) + 2.0 + p.min_length * p.width * camera.pixel_scale
+
+    @staticmethod
+    def _strokes(ctx, ink, state, region, size, min_px: float) -> None:
+        """Hysteresis along the lines and the minimum stroke length, on the CPU.
+
+        Per layer, the connected line pixels (8-neighbours) of the candidates the shader
+        marked form strokes; a stroke is drawn when the occlusion selects it surely
+        somewhere along it (so it keeps going through the band around the threshold) and
+        its extent (the diagonal of its bounding box) is at least ``min_px``.  A stroke
+        that touches the frame's edge continues beyond it (or in the next tile): it is
+        kept."""
+        w, h = size
+        x0, y0, x1, y1 = region if region is not None else (0, 0, w, h)
+        if x1 <= x0 or y1 <= y0:
+            return
+        box = (x0, y0, x1, y1)
+        value = ctx.gpu.read_texture(ink, box)[..., 0]
+        marks = ctx.gpu.read_texture(state, box)
+        # the box's rows top first: GL row y1 - 1 is row 0
+        edge = np.zeros(value.shape, bool)
+        if y1 == h:
+            edge[0, :] = True
+        if y0 == 0:
+            edge[-1, :] = True
+        if x0 == 0:
+            edge[:, 0] = True
+        if x1 == w:
+            edge[:, -1] = True
+        keep_any = np.zeros(value.shape, bool)
+        eight = np.ones((3, 3), bool)
+        for k in range(marks.shape[2]):
+            line = marks[..., k] > 0
+            if not line.any():
+                continue
+            labels, n = ndimage.label(line, structure=eight)
+            keep = np.zeros(n + 1, bool)
+            keep[np.unique(labels[marks[..., k] > 192])] = True
+            if min_px > 0:
+                long_enough = np.zeros(n + 1, bool)
+                for i, sl in enumerate(ndimage.find_objects(labels), 1):
+                    long_enough[i] = math.hypot(sl[0].stop - sl[0].start, sl[1].stop - sl[1].start) >= min_px
+                keep &= long_enough
+            keep[np.unique(labels[edge & line])] = True
+            keep[0] = False
+            keep_any |= keep[labels]
+        out = np.where(keep_any, value, 0).astype(np.uint8)
+        ink.write(np.ascontiguousarray(out[::-1]).tobytes(), viewport=(x0, y0, x1 - x0, y1 - y0), alignment=1)
 
     def spacing_mm(self, cam) -> tuple[float, float]:
         """World spacing ``d`` of the coarse line family and the half-family's drawn fraction.

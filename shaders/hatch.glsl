@@ -52,6 +52,11 @@ uniform vec3 u_normals[4];
 #ifndef ALL_OBJECTS
 #define ALL_OBJECTS 1
 #endif
+// The lines are candidates for HatchLayer's stroke pass (hysteresis along the line and
+// a minimum length, on the CPU) when it binds a second target: f_ink is the ink any
+// candidate would give, and f_state says per layer whether the pixel is on a line where
+// the occlusion selects it surely (1), only within the hysteresis band (0.5), or not at
+// all (0).  Without a second target f_state goes nowhere and u_hysteresis is 0.
 uniform vec3 u_center;
 uniform float u_wobble;         // fraction of the spacing
 uniform float u_wobble_scale;   // mm
@@ -59,9 +64,11 @@ uniform float u_lit;
 uniform float u_step;
 uniform float u_dark;
 uniform float u_dark_gain;
+uniform float u_hysteresis;     // half-width of the occlusion band of the stroke pass
 uniform uint u_objects[8];      // 256-bit mask of object ids to hatch
 in vec2 v_uv;
 layout(location = 0) out float f_ink;
+layout(location = 1) out vec4 f_state;
 
 // The neighbourhood is 8 directions at radius r; r is divided by their mean reach,
 // (8/pi) sin(pi/8), so that the drawn width equals u_radius on average over line angles.
@@ -100,6 +107,8 @@ void main() {
     bool edge_x = dFdx(c.w) != 0.0, edge_y = dFdy(c.w) != 0.0;
     int id = int(c.w + 0.5);
     f_ink = 0.0;
+    f_state = vec4(0.0);
+    float hyst = u_hysteresis;
 #if ALL_OBJECTS
     if (id == 0) discard;
 #else
@@ -108,7 +117,7 @@ void main() {
     float widen = 1.0;
 #if AO_GUIDED
     float ao = texture(t_ao, gl_FragCoord.xy / u_size).r;
-    if (ao >= u_lit) discard;                 // well lit: no line (most of a surface)
+    if (ao >= u_lit + hyst) discard;          // well lit: no line (most of a surface)
     if (u_dark > 0.0) {
         float t = clamp((u_dark - ao) / u_dark, 0.0, 1.0);
         widen = 1.0 + u_dark_gain * t * t;     // very dark regions: lines grow until they merge
@@ -139,11 +148,15 @@ void main() {
     // as straight-line code: a software rasteriser runs every branch of a SIMD block.
     bool hit = false;
     float r = u_radius / REACH * widen;
+    float state[4] = float[4](0.0, 0.0, 0.0, 0.0);
     for (int k = 0; k < LAYERS; ++k) {
 #if AO_GUIDED
-        bool on = ao < u_lit - float(k) * u_step;   // thresholds fall with k
+        float threshold = u_lit - float(k) * u_step;   // thresholds fall with k
+        bool on = ao < threshold + hyst;
+        float sure = ao < threshold - hyst ? 1.0 : 0.5;
 #else
         bool on = true;
+        float sure = 1.0;
 #endif
         vec3 n = u_normals[k];
         float dist = distance_to_origin(c.xyz, n);
@@ -173,7 +186,9 @@ void main() {
         float reach = max(max(a.x, a.y), (a.x + a.y) * 0.70710678);
         bool below = dist - band * unit < r * taper * reach;
         hit = hit || (on && below);
+        state[k] = on && below ? sure : 0.0;
     }
     f_ink = hit ? ink : 0.0;
+    f_state = vec4(state[0], state[1], state[2], state[3]);
 }
 #endif

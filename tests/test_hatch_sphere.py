@@ -91,7 +91,8 @@ def test_same_graph_same_pixels(gl):
 
 def test_ssao_guides_where_the_sphere_is_hatched(gl):
     """A ball in a bowl-like crease: occluded pixels get ink, lit ones none, and
-    the coverage rises monotonically as the occlusion darkens."""
+    the coverage rises monotonically as the occlusion darkens.  (A line the occlusion
+    selects may run on up to ``hysteresis`` above ``lit``: lit means above both.)"""
     sphere = testing.uv_sphere(40.0)
     floor = testing.quad(center=(0, 0, -40), normal=(0, 0, 1), half=120, object_id=2)
     cam = testing.camera([sphere.bounds, floor.bounds], SIZE, {"elevation": 25, "zoom": 1.6})
@@ -101,7 +102,7 @@ def test_ssao_guides_where_the_sphere_is_hatched(gl):
     node = HatchLayer({"spacing": 6, "width": 1.5, "directions": [(0, 0, 1), (1, 1, 0)], "lit": 0.85, "step": 0.2, "dark": 0.0})
     ink = testing.read(testing.run_node(node, camera=cam, gbuffer=gb, ao=ao)["ink"])[..., 0] > 0
     obj = testing.read(gb.position)[..., 3] > 0
-    lit = obj & (a >= 0.85)
+    lit = obj & (a >= 0.85 + node.params.hysteresis)
     assert lit.sum() > 1000 and not ink[lit].any()
     bins = [(0.85, 0.7), (0.7, 0.5), (0.5, 0.0)]
     cov = [ink[obj & (a < hi) & (a >= lo)].mean() for hi, lo in bins]

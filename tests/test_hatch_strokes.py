@@ -52,3 +52,60 @@ def test_metrics_see_seams_and_crumbs():
     assert line_ends_per_1000px(ink, region)[1] == 6
     ink[35, 10] = ink[35, 20] = True              # two dots
     assert crumb_fraction(ink) == pytest.approx(2 / ink.sum())
+
+
+def _quad_ink(ao, **params):
+    mesh = testing.quad(normal=(-1, 0, 0), half=50)
+    cam = testing.camera([mesh.bounds], (128, 128), {"projection": "orthographic", "zoom": 2.0})
+    gb = testing.run_node(GBuffer(), camera=cam, meshes=[mesh])["gbuffer"]
+    base = {"spacing": 8, "width": 1.5, "directions": [(0, 0, 1)], "lit": 0.8, "dark": 0.0, "zoom_adapt": "continuous"}
+    node = HatchLayer({**base, **params})
+    return testing.read(testing.run_node(node, camera=cam, gbuffer=gb, ao=testing.texture(ao))["ink"])[..., 0] > 127
+
+
+def _hovering_ao(seed=3):
+    """Occlusion well below `lit` on the left quarter; on the rest it hovers within
+    +-0.015 of it in blotches a few pixels wide."""
+    rng = np.random.default_rng(seed)
+    from scipy.ndimage import zoom as upsample
+
+    noise = upsample(rng.uniform(-1, 1, (32, 32)), 4, order=1)[:128, :128]
+    ao = 0.8 + 0.015 * noise / np.abs(noise).max()
+    ao[:, :32] = 0.6
+    return (np.clip(ao, 0, 1) * 255).round().astype(np.uint8)[..., None]
+
+
+def test_a_line_keeps_going_where_the_occlusion_hovers_at_the_threshold(gl):
+    """Hysteresis along the line: once started in the dark, a line runs on through
+    occlusion within the band around `lit` instead of breaking into crumbs."""
+    ao = _hovering_ao()
+    hard = _quad_ink(ao, hysteresis=0.0, min_length=0.0)
+    assert crumb_fraction(hard[4:-4, 36:-4]) > 0.1                   # a hard threshold leaves crumbs
+    pen = _quad_ink(ao)
+    assert crumb_fraction(pen[4:-4, 4:-4]) == 0.0
+    # every line that starts on the left runs to the right edge unbroken
+    rows = np.flatnonzero(pen[:, 16])
+    assert len(rows) > 20
+    assert all(pen[r - 1 : r + 2, 16:124].any(axis=0).all() for r in rows[1:-1])
+
+
+def test_strokes_shorter_than_the_minimum_length_are_not_drawn(gl):
+    """Small dark spots (a few pixels) on a lit quad would each get a stub of line."""
+    ao = np.full((128, 128, 1), 255, np.uint8)
+    for cy, cx in ((30, 30), (70, 90), (100, 40), (50, 64)):
+        ao[cy - 2 : cy + 2, cx - 2 : cx + 2] = 100            # 4x4 px spots
+    ao[110:118, 10:118] = 100                                   # and one long dark strip
+    stubs = _quad_ink(ao, min_length=0.0)
+    assert stubs[:100].sum() > 10                               # the spots get stubs
+    pen = _quad_ink(ao)
+    assert pen[:100].sum() == 0                                 # shorter than 4 widths: gone
+    assert pen[108:120].sum() == stubs[108:120].sum() > 100      # the long stroke stays
+
+
+def test_a_stroke_cut_by_the_frame_is_kept(gl):
+    """A stroke that leaves the frame continues beyond it: its visible part may be
+    short, it is not a crumb (and a tile's neighbour draws the rest)."""
+    ao = np.full((128, 128, 1), 255, np.uint8)
+    ao[:, 124:] = 100
+    pen = _quad_ink(ao)
+    assert pen[:, 124:].sum() == _quad_ink(ao, min_length=0.0)[:, 124:].sum() > 20
