@@ -146,3 +146,17 @@ def test_a_missing_plane_is_an_error(gl, ball):
     p = planes(((3.0, 0.0, 0.0), (-1.0, 0.0, 0.0)))
     with pytest.raises(ParamError, match=r"planes: plane 3 does not exist"):
         grid(ball, p, planes=[3])
+
+
+def test_the_preset_draws_the_grid_and_its_labels(gl):
+    import inkgraph
+    from inkgraph.resources import presets_root
+
+    g = inkgraph.load(presets_root() / "fig_experts_grid.json")
+    img = np.asarray(g.render(size=(300, 285), ssaa=1))[..., 0]
+    g.nodes["grid"].params["labels"] = False
+    unlabelled = np.asarray(g.render(size=(300, 285), ssaa=1))[..., 0]
+    g.nodes["grid"].params["spacing"] = 200.0      # one line at most on the planes: the grid off in effect
+    bare = np.asarray(g.render(size=(300, 285), ssaa=1))[..., 0]
+    assert (unlabelled < bare).sum() > 400                         # the lines darken the cuts
+    assert (img < unlabelled).sum() > 150                          # and the labels add their text

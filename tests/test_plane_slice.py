@@ -248,3 +248,23 @@ def test_errors_name_the_parameter(gl, ball):
         render(ball, ball, p, planes=[2])
     with pytest.raises(Exception, match="set both level and window, or neither"):
         PlaneSlice({"level": 40.0})
+
+
+def test_the_presets_show_gray_values_on_screen_and_dots_in_print(gl):
+    import inkgraph
+    from inkgraph.resources import presets_root
+
+    screen = inkgraph.load(presets_root() / "fig_experts_mri.json")
+    img = np.asarray(screen.render(size=(200, 190), ssaa=1))[..., 0]
+    screen.nodes["slice"].params["strength"] = 0.01
+    faint = np.asarray(screen.render(size=(200, 190), ssaa=1))[..., 0]
+    changed = img != faint
+    assert changed.sum() > 2000                                       # the sagittal cut is gray ...
+    assert len(np.unique(img[changed])) > 60                          # ... in many gray values
+    printed = inkgraph.load(presets_root() / "fig_experts_mri_print.json")
+    out = np.asarray(printed.render(size=(200, 190), ssaa=2))[..., :3]
+    assert set(np.unique(out)) <= {0, 255}
+    # the halftone is there: without the slice the sagittal cut holds far less ink
+    printed.nodes["slice"].params["strength"] = 0.01
+    fewer = np.asarray(printed.render(size=(200, 190), ssaa=2))[..., :3]
+    assert (out == 0).sum() > (fewer == 0).sum() + 300
