@@ -97,9 +97,16 @@ def _check_eye_separation(args) -> None:
 
 def _cmd_render(args) -> int:
     from .fileio import check_writable
-    from .imageio import check_image_path
+    from .imageio import IMAGE_SUFFIXES
+    from .vector import VECTOR_WRITERS, is_vector_path
 
-    check_image_path(args.output_file)
+    suffix = Path(args.output_file).suffix.lower()
+    if suffix not in IMAGE_SUFFIXES and suffix not in VECTOR_WRITERS:
+        known = [*IMAGE_SUFFIXES, *VECTOR_WRITERS]
+        raise ParamError(f"{str(args.output_file)!r}: unsupported image extension {suffix or '(none)'!r} "
+                         f"(use {', '.join(known[:-1])} or {known[-1]})")
+    if is_vector_path(args.output_file) and args.stereo not in (None, "none"):
+        raise ParamError(f"{args.output_file!r}: vector output does not support --stereo {args.stereo} (render it as .png or .tif)")
     check_writable(Path(args.output_file))
     graph = _load(args.graph, args.set)
     request = _request(graph, args)  # size errors before any GPU work

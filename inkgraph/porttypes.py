@@ -22,7 +22,7 @@ from typing import Any, Callable, Iterator
 
 import numpy as np
 
-from .values import GBufferData, MeshData, PlanesData, StreamlinesData, TextureData, VolumeData
+from .values import GBufferData, MeshData, PlanesData, StreamlinesData, StrokesData, TextureData, VolumeData
 from .errors import GraphError
 
 __all__ = [
@@ -217,6 +217,10 @@ def _planes_summary(p: PlanesData) -> str:
     return f"Planes: {len(p)} cutting plane" + ("" if len(p) == 1 else "s")
 
 
+def _strokes_summary(s: StrokesData) -> str:
+    return f"Strokes: {len(s.groups)} groups in {len(s.layers())} layers, {s.n_points:,} points"
+
+
 def _gbuffer_summary(g: GBufferData) -> str:
     return f"GBuffer: {g.size[0]}x{g.size[1]} pixels"
 
@@ -249,6 +253,9 @@ _BUILTIN = (
              summarizer=_texture_summary, previewer=_image_preview),
     PortType("Planes", PlanesData, "Cutting planes (point and normal each) in world millimetres.", color=(230, 130, 190),
              pin_shape="triangle", summarizer=_planes_summary, crosses_processes=True),
+    PortType("Strokes", StrokesData, "Marks as geometry (polylines, outlines and dots with widths, paints, depth and "
+             "layer) for the vector writers.", color=(40, 40, 40), pin_shape="triangle", summarizer=_strokes_summary,
+             crosses_processes=True),
 )
 
 PORT_TYPES = PortTypeRegistry()

@@ -6,7 +6,8 @@ cd "$(dirname "$0")/.."
 
 need=()
 if command -v dpkg >/dev/null 2>&1; then
-  for pkg in libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 xvfb; do
+  # libcairo2: the PDF writer (cairocffi) and the tests' SVG rasteriser (CairoSVG)
+  for pkg in libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 xvfb libcairo2; do
     dpkg -s "$pkg" >/dev/null 2>&1 || need+=("$pkg")
   done
 fi

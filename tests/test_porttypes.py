@@ -16,7 +16,7 @@ from inkgraph.values import PlanesData, StreamlinesData, TextureData, VolumeData
 
 def test_every_builtin_type_declares_what_the_editor_and_batch_need():
     names = {n for n in PORT_TYPES if PORT_TYPES.origin(n) == "inkgraph"}
-    assert names == {"Volume", "Mesh", "Streamlines", "GBuffer", "Texture", "Mask", "Image", "Planes"}
+    assert names == {"Volume", "Mesh", "Streamlines", "GBuffer", "Texture", "Mask", "Image", "Planes", "Strokes"}
     for name in names:
         t = port_type(name)
         assert t.problems() == [], name
@@ -24,7 +24,7 @@ def test_every_builtin_type_declares_what_the_editor_and_batch_need():
     # the editor's colours, one per type, no two alike
     assert len({port_type(n).color for n in names}) == len(names)
     assert [n for n in names if port_type(n).previewable] and not port_type("Mesh").previewable
-    assert {n for n in names if port_type(n).crosses_processes} == {"Volume", "Streamlines", "Planes"}
+    assert {n for n in names if port_type(n).crosses_processes} == {"Volume", "Streamlines", "Planes", "Strokes"}
 
 
 def test_subtypes_fit_supertype_inputs_only():

@@ -1,0 +1,69 @@
+"""Vector output (issue 17): a figure's marks as SVG or PDF line art.
+
+`collect_strokes` renders the frame and gathers the marks of the graph's nodes as
+geometry (`inkgraph.values.StrokesData`); the writers, one module per format and
+registered by suffix in `VECTOR_WRITERS`, turn them into files, atomically.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable
+
+from ..errors import ParamError
+from ..values import StrokesData
+from .compose import check_vector_request, collect_strokes, mask_outlines, register_marks
+from .simplify import simplify_polylines
+
+__all__ = ["VECTOR_WRITERS", "write_vector", "is_vector_path", "collect_strokes", "check_vector_request", "mask_outlines", "register_marks",
+           "simplify_polylines", "simplified", "SIMPLIFY_PX"]
+
+#: Polylines are simplified within this many output pixels before they are written.
+SIMPLIFY_PX = 0.25
+
+
+def _svg(path, strokes):
+    from .svg import write_svg
+
+    write_svg(path, strokes)
+
+
+def _pdf(path, strokes):
+    from .pdf import write_pdf
+
+    write_pdf(path, strokes)
+
+
+#: Output suffix to writer ``writer(path, strokes)``.
+VECTOR_WRITERS: dict[str, Callable[[str | Path, StrokesData], None]] = {".svg": _svg, ".pdf": _pdf}
+
+
+def is_vector_path(path: str | Path) -> bool:
+    """Whether ``path``'s extension is one of the vector formats."""
+    return Path(path).suffix.lower() in VECTOR_WRITERS
+
+
+def simplified(strokes: StrokesData, tolerance: float = SIMPLIFY_PX) -> StrokesData:
+    """``strokes`` with each polyline (not outlines or dots) simplified within ``tolerance``."""
+    import dataclasses
+
+    groups = []
+    for g in strokes.groups:
+        if g.kind == "lines" and len(g.points):
+            pts, off = simplify_polylines(g.points, g.offsets, tolerance)
+            g = dataclasses.replace(g, points=pts, offsets=off)
+        groups.append(g)
+    return dataclasses.replace(strokes, groups=groups)
+
+
+def write_vector(path: str | Path, strokes: StrokesData) -> None:
+    """Write ``strokes`` to ``path`` with the writer of its suffix, simplified within `SIMPLIFY_PX`.
+
+    Raises
+    ------
+    ParamError
+        For a suffix without a vector writer.
+    """
+    suffix = Path(path).suffix.lower()
+    if suffix not in VECTOR_WRITERS:
+        raise ParamError(f"{str(path)!r}: unsupported vector extension {suffix or '(none)'!r} (use .svg or .pdf)")
+    VECTOR_WRITERS[suffix](path, simplified(strokes))

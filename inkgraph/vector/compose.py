@@ -1,0 +1,162 @@
+"""From a rendered frame to the marks of a figure as geometry (`StrokesData`).
+
+The raster frame is rendered first (by the output stage), as for an image: its buffers (depth, object ids,
+ambient occlusion, masks) decide what is visible.  Then the graph's output node is
+asked for its marks (``Node.marks``); it asks for the marks of the values linked into
+it through ``marks_of``, which finds the node that made each value and asks it in
+turn.  A node without a ``marks`` method hands on its ink mask's outlines as filled
+paths (any plugin's mask keeps its look, still as vectors, never as an image).
+
+A node's marks come from its ``marks`` method or from a function registered for its
+type with `register_marks` (the built-in nodes': ``inkgraph.nodes._vector_marks``)::
+
+    def marks(self, gpu, port, inputs, outputs, marks_of, **context) -> list[StrokeGroup] | None
+    def fn(node, gpu, port, inputs, outputs, marks_of, **context) -> list[StrokeGroup] | None
+
+``port`` is the output whose marks are asked for, ``inputs`` and ``outputs`` the node's
+values of this frame; coordinates are the node's framebuffer pixels, origin top left.
+None: no marks of its own (the outline fallback is used).
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..errors import ParamError
+from ..values import StrokeGroup, StrokesData, TextureData
+
+if TYPE_CHECKING:
+    from ..executor import Executor
+    from ..planner import FrameRequest
+
+__all__ = ["collect_strokes", "check_vector_request", "mask_outlines", "register_marks", "marks_function"]
+
+_MARKS: dict = {}
+_BUILTINS_LOADED = False
+
+
+def register_marks(type_name: str, fn) -> None:
+    """Let nodes of type ``type_name`` hand on marks through ``fn(node, gpu, port, inputs,
+    outputs, marks_of, **context)`` (a node's own ``marks`` method comes first)."""
+    _MARKS[type_name] = fn
+
+
+def marks_function(node):
+    """The marks function for ``node``: its ``marks`` method, or the one registered for its
+    type (or a base type's), or None."""
+    global _BUILTINS_LOADED
+    method = getattr(node, "marks", None)
+    if method is not None:
+        return lambda *a, **k: method(*a, **k)
+    if not _BUILTINS_LOADED:
+        from importlib import import_module
+
+        import_module("inkgraph.nodes._vector_marks").register_all(register_marks)
+        _BUILTINS_LOADED = True
+    for cls in type(node).__mro__:
+        fn = _MARKS.get(cls.__name__)
+        if fn is not None:
+            return lambda *a, **k: fn(node, *a, **k)
+    return None
+
+
+def mask_outlines(mask: np.ndarray, threshold: float, layer: str, paint: str = "ink") -> list[StrokeGroup]:
+    """The outlines of ``mask > threshold`` as one group of filled paths (even-odd: holes stay open).
+
+    Parameters
+    ----------
+    mask : (H, W) float ndarray
+        Top row first.
+    """
+    from skimage.measure import find_contours
+
+    on = np.asarray(mask, np.float32) > threshold
+    if not on.any():
+        return []
+    padded = np.pad(on.astype(np.float32), 1)   # contours of what touches the border close
+    loops = [np.stack([c[:, 1] - 0.5, c[:, 0] - 0.5], axis=1) for c in find_contours(padded, 0.5)]
+    return [StrokeGroup.from_polylines(layer, "fills", loops, 0.0, paint=paint)]
+
+
+def _mask_array(gpu, value: TextureData) -> np.ndarray:
+    a = gpu.read_texture(value.texture)[..., 0].astype(np.float32)
+    return a / 255.0 if value.dtype == "f1" else a
+
+
+class _Marks:
+    """``marks_of``: the marks of a value of this frame, from the node that made it."""
+
+    def __init__(self, executor: "Executor"):
+        self.executor = executor
+        self.made_by = {}
+        for nid, entry in executor._cache.items():
+            for port, value in entry.outputs.items():
+                self.made_by[id(value)] = (nid, port)
+
+    def __call__(self, value: Any, *, threshold: float = 0.5, paint: str = "ink", **context) -> list[StrokeGroup]:
+        ex = self.executor
+        nid, port = self.made_by.get(id(value), (None, None))
+        groups = None
+        if nid is not None:
+            node = ex.planner.nodes[nid]
+            fn = marks_function(node)
+            if fn is not None:
+                groups = fn(ex.runtime, port, ex._inputs(nid), ex._cache[nid].outputs, self, **context)
+        if groups is None:
+            if not isinstance(value, TextureData) or value.components != 1:
+                return []
+            layer = f"{nid}-{port}" if nid else "ink"
+            return mask_outlines(_mask_array(ex.runtime, value), threshold, layer, paint)
+        for g in groups:
+            if not g.layer:
+                g.layer = nid
+        return list(groups)
+
+
+def check_vector_request(executor: "Executor", request: "FrameRequest") -> None:
+    """Refuse what vector output cannot do, before any rendering.
+
+    Raises
+    ------
+    ParamError
+        For a stereo request, or a frame larger than one GPU framebuffer (the marks'
+        visibility comes from one frame's buffers).
+    """
+    if request.stereo != "none":
+        raise ParamError(f"vector output (.svg, .pdf) does not support stereo {request.stereo!r}: render the anaglyph as .png or .tif")
+    fw, fh = request.framebuffer_size
+    limit = executor.framebuffer_limit
+    if fw > limit or fh > limit:
+        raise ParamError(f"vector output renders one frame of {fw}x{fh} framebuffer pixels, more than the GPU's {limit}; "
+                         "lower --size or --ssaa")
+
+
+def collect_strokes(executor: "Executor", request: "FrameRequest", output: str | None = None) -> StrokesData:
+    """The marks of the frame ``request`` that ``executor`` has just rendered, in output pixels.
+
+    Call it right after rendering the frame untiled (``inkgraph.output.render_to_file``
+    does): the nodes' values of that frame (buffers, masks, points) are read from the
+    executor's cache.
+
+    Returns
+    -------
+    StrokesData
+        Groups in paint order, coordinates in output pixels (origin top left), page at
+        the request's dpi.
+    """
+    out = output or executor.graph.output
+    nid, port = out.split(".", 1)
+    if nid not in executor._cache:
+        raise ParamError(f"output {out!r}: nothing was rendered")
+    value = executor._cache[nid].outputs[port]
+    marks_of = _Marks(executor)
+    groups = marks_of(value)
+    node = executor.planner.nodes[nid]
+    paper = tuple(getattr(getattr(node, "params", None), "paper", (1.0, 1.0, 1.0)))
+    s = 1.0 / request.ssaa
+    groups = [g.scaled(s) for g in groups]
+    for g in groups:
+        if g.color is None:
+            g.color = (1.0, 1.0, 1.0) if g.paint == "paper" else (0.0, 0.0, 0.0)
+    return StrokesData(tuple(request.size), groups, paper=paper, dpi=float(request.dpi))

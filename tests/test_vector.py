@@ -1,0 +1,129 @@
+"""Vector output (issue 17): strokes as SVG and PDF, matching the raster render."""
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from inkgraph import testing
+from inkgraph.nodes import FiberRender
+from inkgraph.values import StrokeGroup, StrokesData
+from inkgraph.vector import simplified, simplify_polylines, write_vector
+from inkgraph.vector.check import compare_to_raster, rasterize_svg
+from inkgraph.vector.svg import svg_text
+
+from test_cli import _check_error, run
+from conftest import ball_graph
+
+
+def _distance_to_polyline(points, line):
+    best = np.full(len(points), np.inf)
+    for a, b in zip(line[:-1], line[1:]):
+        d = b - a
+        q = points - a
+        t = np.clip((q @ d) / max(d @ d, 1e-12), 0, 1)
+        best = np.minimum(best, np.linalg.norm(q - t[:, None] * d, axis=1))
+    return best
+
+
+def test_simplified_polylines_stay_within_the_tolerance_and_keep_their_ends():
+    rng = np.random.default_rng(3)
+    lines = [np.c_[np.linspace(0, 50, n), 5 * np.sin(np.linspace(0, 6, n)) + rng.normal(0, 0.05, n)] for n in (2, 3, 40, 400)]
+    offsets = np.concatenate([[0], np.cumsum([len(l) for l in lines])])
+    pts, off = simplify_polylines(np.concatenate(lines), offsets, 0.25)
+    assert len(off) == len(offsets) and len(pts) < 0.5 * offsets[-1]
+    for k, line in enumerate(lines):
+        s = pts[off[k] : off[k + 1]]
+        assert np.array_equal(s[0], line[0]) and np.array_equal(s[-1], line[-1])
+        assert _distance_to_polyline(line, s).max() <= 0.25 + 1e-9
+    # the 400-point wave keeps its shape: it is not cut down to its chord
+    assert off[4] - off[3] > 10
+
+
+def test_svg_holds_one_path_per_style_in_named_layers_at_the_dpi_size():
+    lines = [np.array([[10.0, 20.0 + 8 * i], [90.0, 20.0 + 8 * i]]) for i in range(5)]
+    strokes = StrokesData((100, 80), [
+        StrokeGroup.from_polylines("hatch", "lines", lines, 4.0, color=(0, 0, 0)),
+        StrokeGroup("stipple", "dots", np.array([[30.0, 70.0], [60.0, 70.0]]), [0], 6.0, color=(0, 0, 0)),
+    ], dpi=300)
+    text = svg_text(strokes)
+    assert text.count("<path") == 2 and "<image" not in text
+    assert re.search(r'<g id="hatch" inkscape:groupmode="layer" inkscape:label="hatch">', text)
+    assert 'id="stipple"' in text
+    assert 'width="8.467mm" height="6.773mm"' in text     # 100 x 80 px at 300 dpi
+    img = rasterize_svg(text, (100, 80))
+    ink = img < 128
+    # each line is 4 px wide, each dot 6 px across
+    col = ink[:60, 50]
+    runs = np.diff(np.flatnonzero(np.diff(np.r_[0, col, 0])))[::2]
+    assert list(runs) == [4] * 5
+    assert ink[70, 27:34].sum() == 6 and ink[67:74, 60].sum() == 6 and not ink[70, 45]
+
+
+def test_pdf_is_a_vector_page_of_the_figure_size(tmp_path):
+    line = StrokeGroup.from_polylines("hatch", "lines", [np.array([[0.0, 0.0], [300.0, 150.0]])], 2.0, color=(0, 0, 0))
+    path = tmp_path / "f.pdf"
+    write_vector(path, StrokesData((300, 150), [line], dpi=150))
+    data = path.read_bytes()
+    assert data.startswith(b"%PDF-") and b"/Image" not in data
+    assert re.search(rb"/MediaBox \[ ?0 0 144 72 ?\]", data)   # 2 x 1 inch
+
+
+def _cross_marks(gl, depth_gap):
+    """Two crossing fibers, a horizontal one ``depth_gap`` mm in front of a vertical one."""
+    t = np.linspace(-40, 40, 41)
+    front = np.stack([np.full_like(t, -depth_gap), t, np.zeros_like(t)], 1)
+    back = np.stack([np.zeros_like(t), np.zeros_like(t), t], 1)
+    s = testing.make_streamlines([front, back])
+    cam = testing.camera([s.bounds, np.array([[-20, -40, -40], [20, 40, 40.0]])], (160, 160), {"projection": "orthographic"})
+    from inkgraph.nodes._vector_marks import fiber_marks
+
+    node = FiberRender({"width": 6, "core": 0.34, "halo_depth": 6.0, "depth_cue": 0})
+    out = testing.run_node(node, camera=cam, streamlines=s)
+    groups = fiber_marks(node, gl, "fibers", {"streamlines": s}, out, None)
+    for g in groups:
+        g.color = (1.0, 1.0, 1.0) if g.paint == "paper" else (0.0, 0.0, 0.0)
+    vector = rasterize_svg(svg_text(StrokesData((160, 160), groups)), (160, 160)) < 128
+    raster = testing.read(out["fibers"])[..., 0] > 127
+    return vector, raster
+
+
+@pytest.mark.parametrize("depth_gap,gap", [(15.0, True), (0.5, False)])
+def test_a_fiber_cuts_a_gap_into_a_fiber_behind_it_as_in_the_raster(gl, depth_gap, gap):
+    vector, raster = _cross_marks(gl, depth_gap)
+    col = int(np.argmax(vector.sum(axis=0)))   # the vertical (back) line
+    row = int(np.argmax(vector.sum(axis=1)))   # the horizontal (front) line
+    assert vector[row, col - 3 : col + 4].any()    # the front line is whole
+    # the back line in the two pixels above and below the front line's 2-pixel core:
+    # gapped (as in the raster) only when it lies far behind
+    beside = np.r_[vector[row - 2 : row, col], vector[row + 2 : row + 4, col]]
+    assert (not beside.any()) if gap else beside.all()
+    assert np.array_equal(beside, np.r_[raster[row - 2 : row, col], raster[row + 2 : row + 4, col]])
+    assert vector[row - 20, col] and vector[row + 20, col]
+    assert (vector != raster).mean() < 0.01
+
+
+def test_fig01_small_svg_matches_the_raster_render(capsys, tmp_path, gl):
+    svg, png = tmp_path / "fig.svg", tmp_path / "fig.png"
+    for out in (svg, png):
+        code, _, err = run(capsys, "render", "fig01_in_situ", "-o", out, "--size", "320x304")
+        assert code == 0, err
+    text = svg.read_text()
+    assert "<image" not in text
+    layers = re.findall(r'<g id="([^"]+)" inkscape:groupmode="layer"', text)
+    assert layers == ["hatch", "cut-mask", "stipple", "cut-contour", "fibers"]
+    m = compare_to_raster(rasterize_svg(svg, (320, 304)), np.asarray(Image.open(png).convert("L")))
+    assert m["blocks"] > 30
+    assert m["blocks_within"] >= 0.9, m
+    assert m["vector_near"] >= 0.85 and m["raster_near"] >= 0.85, m
+
+
+def test_bad_vector_requests_are_one_error_line_and_no_file(capsys, write_graph, tmp_path):
+    g = write_graph(ball_graph())
+    _check_error(capsys, ["render", g, "-o", tmp_path / "fig.eps"], "unsupported image extension '.eps' (use .png, .tif, .tiff, .svg or .pdf)",
+                 tmp_path / "fig.eps")
+    _check_error(capsys, ["render", g, "-o", tmp_path / "fig.svg", "--stereo", "anaglyph"],
+                 "vector output does not support --stereo anaglyph", tmp_path / "fig.svg")
+    _check_error(capsys, ["render", g, "-o", tmp_path / "missing" / "fig.pdf"], "fig.pdf", tmp_path / "missing" / "fig.pdf")
