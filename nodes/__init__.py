@@ -9,6 +9,7 @@ from .iso_extract import IsoExtract
 from .plane_grid import PlaneGrid
 from .plane_mask import PlaneMask
 from .plane_slice import PlaneSlice
+from .select import StreamlineSelect
 from .ssao import SSAO
 from .stipple import Stipple
 from .streamlines_source import StreamlinesSource
@@ -31,4 +32,5 @@ __all__ = [
     "Stipple",
     "PlaneSlice",
     "PlaneGrid",
+    "StreamlineSelect",
 ]
