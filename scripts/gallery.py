@@ -41,13 +41,20 @@ def main() -> int:
     out_dir = ROOT / "docs" / "gallery"
     out_dir.mkdir(parents=True, exist_ok=True)
     presets = sorted((ROOT / "graphs").glob("*.json"))
-    if args.only:
-        presets = [p for p in presets if p.stem in args.only]
+    unknown = sorted(set(args.only or ()) - {p.stem for p in presets})
+    if unknown:
+        print(f"error: --only {', '.join(unknown)}: no such preset in graphs/", file=sys.stderr)
+        return 2
     rows = []
     failed = 0
     for preset in presets:
         doc = json.loads(preset.read_text())
         image = out_dir / f"{preset.stem}.png"
+        if args.only and preset.stem not in args.only:
+            # --only renders some presets; the page still lists every one that has an image
+            if image.exists():
+                rows.append((preset, doc, image))
+            continue
         cmd = [sys.executable, "-m", "inkgraph.cli", "render", str(preset), "-o", str(image), "--size", args.size, "-q"]
         t = time.perf_counter()
         p = subprocess.run(cmd, capture_output=True, text=True)
@@ -62,7 +69,13 @@ def main() -> int:
         "# Gallery",
         "",
         "Every preset in `graphs/`, rendered by `python scripts/gallery.py` "
-        f"(at {args.size}; each preset's own size is in its `settings`).",
+        f"(at {args.size}; each preset's own size is in its `settings`). A preset is "
+        "addressed by its name from any folder (`inkgraph presets` lists them).",
+        "",
+        "`fig01_in_situ.png` is also the golden image of `tests/test_tutorial.py` (the tutorial's figure must match it:",
+        "at most 2 % of the pixels more than 8 gray levels apart; a failing run writes `fig01_in_situ_diff.png`, red where they",
+        "differ, and names it). After a change meant to alter the figure, regenerate it with",
+        "`INKGRAPH_REGEN_GOLDEN=1 pytest tests/test_tutorial.py` (or this script).",
         "",
     ]
     for preset, doc, image in rows:
@@ -77,7 +90,7 @@ def main() -> int:
             f"![{title}](gallery/{image.name})",
             "",
             "```sh",
-            f"inkgraph render graphs/{preset.name} -o {preset.stem}.png",
+            f"inkgraph render {preset.stem} -o {preset.stem}.png",
             "```",
             "",
         ]
