@@ -471,12 +471,16 @@ class TextureData:
     region : Region or None
         Pixels outside which the texture holds what its node gives background pixels;
         None: it may differ anywhere.
+    styles : tuple
+        How the marks in it were drawn, for a legend: FiberRender's fibers carry one
+        `inkgraph.nodes.fiber_render.ResolvedStyle` a bundle; empty otherwise.
     """
 
     texture: Any
     camera: Camera | None = None
     display: str = "value"
     region: Optional[Region] = None
+    styles: tuple = ()
 
     @property
     def size(self) -> tuple[int, int]:

@@ -189,7 +189,7 @@ class FiberRender(Node):
                 ctx.ctx.disable(moderngl.DEPTH_TEST)
         # the strips reach about half a width past their lines (a whole width of slack)
         region = self.screen_region(cam, streamlines)
-        return {"fibers": TextureData(color, cam, region=region), "depth": TextureData(depth_out, cam, region=region),
+        return {"fibers": TextureData(color, cam, region=region, styles=tuple(styles)), "depth": TextureData(depth_out, cam, region=region),
                 "color": TextureData(orient, cam, region=region)}
 
     def screen_region(self, cam, streamlines):

@@ -63,9 +63,10 @@ def variants() -> dict[str, dict[str, tuple]]:
         "resolve": {"FACTOR": tuple(s for s in _bounds(RenderSettings, "ssaa") if s > 1)},
         # a print Composite makes each ssaa x ssaa block black or white (ssaa 1 needs no pass)
         "composite_print": {"FACTOR": tuple(s for s in _bounds(RenderSettings, "ssaa") if s > 1)},
-        "composite_fibers": {}, "fiber": {"SHARED_STYLE": BOOL}, "gbuffer": {}, "marching_cubes": {}, "plane_mask": {},
+        "annotate": {}, "composite_fibers": {}, "fiber": {"SHARED_STYLE": BOOL}, "gbuffer": {}, "marching_cubes": {}, "plane_mask": {},
         "ssao_denoise": {}, "stipple": {}, "plane_slice": {},
         "plane_grid": {"COORDS": BOOL},
+        "activation": {"SURFACE": BOOL},
     }
 
 

@@ -1,0 +1,265 @@
+"""`Annotate`: scale bar, orientation letters, legend, title and labelled points over the figure."""
+from __future__ import annotations
+
+import functools
+import math
+from typing import Literal, Optional
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from inkgraph.errors import DataError
+from inkgraph.node import Input, Node, NodeParams, Output
+from inkgraph.ports import TextureData
+from inkgraph.view import Vec3
+
+__all__ = ["Annotate", "Label", "load_font", "orientation_letters", "scale_bar_pixels"]
+
+Corner = Literal["top_left", "top_right", "bottom_left", "bottom_right"]
+#: the letters of world RAS +x, +y, +z and their opposites
+AXIS_LETTERS = (("R", "L"), ("A", "P"), ("S", "I"))
+FONT_NAMES = ("DejaVuSans.ttf", "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "LiberationSans-Regular.ttf", "Arial.ttf")
+
+
+class Label(BaseModel):
+    """A text with a leader line to a point of the scene."""
+
+    model_config = ConfigDict(extra="forbid")
+    text: str = Field(..., min_length=1, max_length=200, description="The label's text.")
+    point: Vec3 = Field(..., description="The point it names, world RAS mm.")
+    offset: tuple[float, float] = Field((40.0, 30.0), description="Where the text sits from the point: output pixels right and up.")
+
+
+@functools.lru_cache(maxsize=32)
+def load_font(size_px: int):
+    """A FreeType font of ``size_px`` pixels: DejaVu Sans (Debian's fonts-dejavu-core) when
+    installed, else Pillow's own FreeType default (Pillow 10.1 and later)."""
+    from PIL import ImageFont
+
+    for name in FONT_NAMES:
+        try:
+            return ImageFont.truetype(name, size_px)
+        except OSError:
+            continue
+    try:
+        return ImageFont.load_default(size=size_px)
+    except TypeError:   # Pillow before 10.1: only a fixed bitmap font
+        raise DataError("no FreeType font found for annotations: install fonts-dejavu-core or Pillow >= 10.1") from None
+
+
+def _frame(cam) -> tuple[int, int, int, int]:
+    """``(W, H, left, top)``: the full frame's size and where this framebuffer's top-left
+    pixel lies in it (top-down rows, as Pillow draws)."""
+    w, h = cam.frame_size or cam.size
+    ox, oy = cam.tile_origin
+    return int(w), int(h), int(ox), int(h - (oy + cam.size[1]))
+
+
+def project(cam, point) -> tuple[float, float, float]:
+    """A world point as full-frame pixel coordinates ``(x, y)`` from the top left, and its clip w."""
+    clip = cam.view_proj @ np.append(np.asarray(point, float), 1.0)
+    ndc = clip[:2] / clip[3]
+    w, h, left, top = _frame(cam)
+    x = (ndc[0] * 0.5 + 0.5) * cam.size[0] + left
+    y = (0.5 - ndc[1] * 0.5) * cam.size[1] + top
+    return float(x), float(y), float(clip[3])
+
+
+def scale_bar_pixels(cam, mm: float, reference) -> float:
+    """Framebuffer pixels that ``mm`` millimetres span at the depth of ``reference``,
+    across the view (along the screen's x axis)."""
+    right = np.asarray(cam.view, float)[0, :3]
+    right = right / np.linalg.norm(right)
+    x0, y0, _ = project(cam, reference)
+    x1, y1, _ = project(cam, np.asarray(reference, float) + mm * right)
+    return math.hypot(x1 - x0, y1 - y0)
+
+
+def orientation_letters(cam) -> dict[str, str]:
+    """The anatomical letter at each edge of the frame: where world RAS points on screen
+    (the axis nearest each screen direction)."""
+    view = np.asarray(cam.view, float)
+    out = {}
+    for edge, vec in (("right", view[0, :3]), ("left", -view[0, :3]), ("top", view[1, :3]), ("bottom", -view[1, :3])):
+        axis = int(np.argmax(np.abs(vec)))
+        out[edge] = AXIS_LETTERS[axis][0 if vec[axis] > 0 else 1]
+    return out
+
+
+class Annotate(Node):
+    """Lay a scale bar, orientation letters, a legend of the bundles, a title and labelled points over the figure.
+
+    Text is drawn by FreeType (Pillow) at the framebuffer's resolution, so it scales
+    with the DPI and the supersampling like every mark.  The scale bar spans
+    ``scale_bar`` mm at the depth of ``scale_reference`` (default: the view's focus)
+    and says so.  The letters say where world RAS points at each edge of the frame,
+    for any view.  The legend shows each bundle's line as FiberRender drew it (width,
+    gray, pattern, emphasis; link FiberRender's ``fibers``).  In print style every mark
+    is black on white, each output pixel all ink or all paper.
+    """
+
+    category = "Output"
+    view_dependent = True
+    inputs = {
+        "image": Input("Image", description="The composed figure."),
+        "fibers": Input("Texture", required=False, description="FiberRender's fibers: the legend's bundles and their styles."),
+    }
+    outputs = {"image": Output("Image", "The figure with its annotations.")}
+
+    class Params(NodeParams):
+        style: Literal["screen", "print"] = Field("screen", description="print: black on white, each output pixel ink or paper.")
+        font_size: float = Field(12.0, gt=2, le=200, description="Text height, output pixels.")
+        title: str = Field("", max_length=300, description="A title at the top of the frame.")
+        scale_bar: float = Field(0.0, ge=0, le=10000, description="Length of the scale bar, mm; 0 = none.")
+        scale_reference: Optional[Vec3] = Field(None, description="The point (world mm) at whose depth the bar is true; default: the view's focus.")
+        scale_position: Corner = Field("bottom_left", description="The scale bar's corner.")
+        orientation: bool = Field(False, description="Orientation letters (L/R, A/P, S/I) at the frame's edges.")
+        legend: bool = Field(False, description="A legend of the bundles of the linked fibers, each drawn in its style.")
+        legend_position: Corner = Field("top_right", description="The legend's corner.")
+        labels: list[Label] = Field(default_factory=list, description="Texts with leader lines to points of the scene.")
+        ink: Vec3 = Field((0.0, 0.0, 0.0), description="Colour of text and marks on screen, RGB 0..1.")
+        paper: Vec3 = Field((1.0, 1.0, 1.0), description="The paper colour (halos behind text), RGB 0..1.")
+
+    def screen_margin(self, camera) -> float:
+        return 0.0
+
+    def run(self, ctx, image, fibers=None):
+        cam = image.camera or ctx.camera
+        size = tuple(image.size)
+        overlay = self.draw(cam, size, fibers.styles if fibers is not None else (), ssaa=int(getattr(ctx.frame, "ssaa", 1) or 1))
+        out = ctx.texture(size, 4, "f1")
+        with ctx.scratch(size, 4, "f1") as tex:
+            tex.write(np.ascontiguousarray(overlay[::-1]).tobytes(), alignment=1)
+            prog = ctx.program("annotate")
+            with ctx.target([out]), ctx.gpu.sampling((0, image.texture, "nearest"), (1, tex, "nearest")):
+                ctx.gpu.set_uniforms(prog, t_image=0, t_overlay=1, u_size=(float(size[0]), float(size[1])))
+                ctx.gpu.draw_fullscreen(prog)
+        return {"image": TextureData(out, cam)}
+
+    # ------------------------------------------------------------------ drawing
+    def colours(self):
+        p = self.params
+        ink = (0.0, 0.0, 0.0) if p.style == "print" else tuple(p.ink)
+        paper = (1.0, 1.0, 1.0) if p.style == "print" else tuple(p.paper)
+        return ink, paper
+
+    def draw(self, cam, size, styles=(), ssaa: int = 1) -> np.ndarray:
+        """The overlay, ``(H, W, 4)`` uint8 top row first: colour and coverage."""
+        from PIL import Image, ImageDraw
+
+        p = self.params
+        ink, paper = self.colours()
+        rgb = lambda c, a=255: (*(int(round(255 * v)) for v in c), a)
+        w, h = int(size[0]), int(size[1])
+        img = Image.new("RGBA", (w, h), rgb(paper, 0))
+        draw = ImageDraw.Draw(img)
+        fw, fh, left, top = _frame(cam)
+        s = float(cam.pixel_scale)
+        font = load_font(max(4, int(round(p.font_size * s))))
+        margin = 8.0 * s
+        halo = max(1, int(round(1.5 * s)))
+        T = lambda x, y: (x - left, y - top)         # full frame -> this framebuffer
+
+        def text(xy, t, anchor, f=font):
+            draw.text(T(*xy), t, font=f, fill=rgb(ink), anchor=anchor, stroke_width=halo, stroke_fill=rgb(paper))
+
+        if p.title:
+            tfont = load_font(max(4, int(round(1.35 * p.font_size * s))))
+            text((fw / 2, margin), p.title, "ma", tfont)
+        if p.orientation:
+            letters = orientation_letters(cam)
+            text((fw / 2, fh - margin), letters["bottom"], "md")
+            text((margin, fh / 2), letters["left"], "lm")
+            text((fw - margin, fh / 2), letters["right"], "rm")
+            if not p.title:
+                text((fw / 2, margin), letters["top"], "ma")
+            else:   # below the title
+                text((fw / 2, margin + 1.8 * p.font_size * s), letters["top"], "ma")
+        if p.scale_bar > 0:
+            ref = p.scale_reference if p.scale_reference is not None else cam.center
+            length = scale_bar_pixels(cam, p.scale_bar, ref)
+            n = max(1, int(round(length)))
+            thick = max(1, int(round(2.0 * s)))
+            y1 = fh - margin - (p.font_size * s if p.orientation and p.scale_position.startswith("bottom") else 0)
+            x0 = margin + (1.5 * p.font_size * s if p.orientation else 0) if p.scale_position.endswith("left") else fw - margin - n
+            if p.scale_position.startswith("top"):
+                y1 = margin + (2.2 * p.font_size * s if p.title else 0) + 1.6 * p.font_size * s
+            x0, y1 = int(round(x0)), int(round(y1))
+            bx0, by0 = T(x0, y1 - thick)
+            draw.rectangle([bx0, by0, bx0 + n - 1, by0 + thick - 1], fill=rgb(ink))
+            text((x0 + n / 2, y1 - thick - 2 * s), f"{p.scale_bar:g} mm", "md")
+        if p.legend and styles:
+            self._legend(draw, T, styles, fw, fh, margin, font, s, rgb, ink, paper, halo)
+        for lab in p.labels:
+            px, py, wclip = project(cam, lab.point)
+            if wclip <= 0:
+                continue
+            tx, ty = px + lab.offset[0] * s, py - lab.offset[1] * s
+            anchor = ("l" if lab.offset[0] >= 0 else "r") + ("d" if lab.offset[1] >= 0 else "a")
+            draw.line([T(px, py), T(tx, ty)], fill=rgb(ink), width=max(1, int(round(s))))
+            r = 1.5 * s
+            draw.ellipse([*T(px - r, py - r), *T(px + r, py + r)], fill=rgb(ink))
+            text((tx + (3 * s if lab.offset[0] >= 0 else -3 * s), ty), lab.text, anchor)
+        out = np.asarray(img, np.uint8).copy()
+        if p.style == "print":
+            out = _binary(out, ssaa)
+        return out
+
+    def _legend(self, draw, T, styles, fw, fh, margin, font, s, rgb, ink, paper, halo):
+        p = self.params
+        line_len = 32.0 * s
+        step = 1.6 * p.font_size * s
+        widths = [draw.textlength(st.name, font=font) for st in styles]
+        box_w = line_len + 8 * s + max(widths)
+        box_h = step * len(styles)
+        x0 = margin if p.legend_position.endswith("left") else fw - margin - box_w
+        y0 = margin if p.legend_position.startswith("top") else fh - margin - box_h
+        if p.legend_position.startswith("top") and p.title:
+            y0 += 2.2 * p.font_size * s
+        for i, st in enumerate(styles):
+            y = y0 + (i + 0.5) * step
+            width = max(1, int(round(st.ink_width * s)))
+            if p.style == "print":
+                colours = [ink]
+            elif st.color == "orientation":
+                colours = [(0.9, 0.1, 0.1), (0.1, 0.75, 0.1), (0.1, 0.2, 0.95)]
+            else:
+                colours = [ink]
+            if p.style != "print":
+                colours = [tuple(c * (1 - st.gray) + q * st.gray for c, q in zip(col, paper)) for col in colours]
+            period = st.dash_length * (0.5 if st.pattern == "dotted" else 1.0) * s
+            on = {"solid": 1.0, "dashed": 0.6, "dotted": 0.4}[st.pattern] * period
+            x, k = x0, 0
+            while x < x0 + line_len - 0.5:
+                seg = line_len if st.pattern == "solid" else on
+                x1 = min(x + max(seg, 1.0), x0 + line_len)
+                col = colours[k % len(colours)] if st.pattern != "solid" or len(colours) == 1 else None
+                if col is None:     # a solid line in orientation colours: three parts
+                    third = line_len / 3
+                    for j, c in enumerate(colours):
+                        draw.line([T(x0 + j * third, y), T(x0 + (j + 1) * third, y)], fill=rgb(c), width=width)
+                    break
+                draw.line([T(x, y), T(x1, y)], fill=rgb(col), width=width)
+                x += period if st.pattern != "solid" else line_len
+                k += 1
+            draw.text(T(x0 + line_len + 8 * s, y), st.name, font=font, fill=rgb(ink), anchor="lm", stroke_width=halo, stroke_fill=rgb(paper))
+
+
+def _binary(overlay: np.ndarray, factor: int) -> np.ndarray:
+    """Print style: each ``factor`` x ``factor`` block (an output pixel) all ink, all paper
+    or untouched, by its mean coverage and mean gray (as Composite's print pass)."""
+    h, w = overlay.shape[:2]
+    f = factor if factor > 1 and h % factor == 0 and w % factor == 0 else 1
+    a = overlay[..., 3].astype(np.float32) / 255
+    gray = overlay[..., :3].astype(np.float32).mean(-1) / 255
+    if f > 1:
+        blocks = lambda x: x.reshape(h // f, f, w // f, f).mean((1, 3))
+        wa = blocks(a)
+        g = blocks(gray * a) / np.maximum(wa, 1e-6)
+        a, gray = np.repeat(np.repeat(wa, f, 0), f, 1), np.repeat(np.repeat(g, f, 0), f, 1)
+    out = np.zeros_like(overlay)
+    covered = a >= 0.5
+    value = np.where(gray < 0.5, 0, 255).astype(np.uint8)
+    out[..., :3] = value[..., None]
+    out[..., 3] = np.where(covered, 255, 0)
+    return out
