@@ -200,6 +200,13 @@ def _target(output: str) -> _Target:
     return _Target(suffix, p, p.with_name(f".{p.name}.frames"))
 
 
+def turntable_sets(graph) -> list[str]:
+    """The ``--set`` overrides a turntable adds to a graph: a turntable turns the cutting
+    planes, so its stipples stay on them (``anchoring`` "plane") unless the graph's file
+    says otherwise."""
+    return [f'{n.id}.anchoring="plane"' for n in graph.nodes.values() if n.type == "Stipple" and "anchoring" not in n.params]
+
+
 def animate(
     graph: str,
     output: str,
@@ -278,6 +285,8 @@ def animate(
     for t, v in set_pairs:
         if t.startswith("view."):
             base.set_param(t, v)
+    if turntable:
+        sets = [*turntable_sets(base), *sets]   # before the user's --set, which so wins
     per_frame = frame_overrides(frames, base.view.azimuth, turntable, zoom_range, sweep_ranges)
     width = max(4, len(str(frames - 1)))
     names = [os.path.relpath(target.frames_dir / f"frame_{i:0{width}d}.png") for i in range(frames)]

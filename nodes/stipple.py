@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import Literal
 
 import numpy as np
 from pydantic import Field
@@ -23,7 +24,7 @@ MAX_DOTS = 4_000_000   # per frame; beyond this the parameters are surely a mist
 
 
 def stipple_points(camera: Camera, planes: PlanesData, tone: float, dot_size: float, seed: int, mask: np.ndarray | None = None,
-                   mask_origin: tuple[int, int] = (0, 0)) -> list[np.ndarray]:
+                   mask_origin: tuple[int, int] = (0, 0), anchoring: str = "screen") -> list[np.ndarray]:
     """The stipple centres of each plane in framebuffer pixels (GL: origin bottom left).
 
     Per plane, a virtual plane facing the viewer is placed through the cutting plane's
@@ -36,6 +37,13 @@ def stipple_points(camera: Camera, planes: PlanesData, tone: float, dot_size: fl
     there are the same.  ``mask`` may be a crop of the frame (everything outside it
     free of gray matter) whose lower-left pixel is ``mask_origin``, a multiple of
     `_BlockCover.BLOCK`.
+
+    ``anchoring='plane'``: the tiles lie in the cutting plane itself (its own 2D axes,
+    `plane_axes`), and the dots are projected with it, so they stay on the gray matter
+    as the view turns; the density follows the plane's foreshortening point by point
+    (each dot is shown while its density time is below the one that gives ``tone`` on
+    screen where it lands), so the tone on screen is the same and zooming in still
+    only adds dots.
 
     Returns
     -------
@@ -53,6 +61,10 @@ def stipple_points(camera: Camera, planes: PlanesData, tone: float, dot_size: fl
     ts = tile_set(seed)
     out = []
     for k, (point, normal) in enumerate(planes.planes):
+        if anchoring == "plane":
+            cover = None if mask is None else _BlockCover(mask == gray_code(k), -mask_origin[0], -mask_origin[1], 1.0)
+            out.append(_plane_points(camera, ts, point, normal, density_px, radius, tiling_salt(seed, k), cover))
+            continue
         anchor = _anchor(camera, point, normal)
         if anchor is None:
             out.append(np.zeros((0, 2)))
@@ -66,6 +78,131 @@ def stipple_points(camera: Camera, planes: PlanesData, tone: float, dot_size: fl
         pts, _ = select_points(ts, rect, tau, tiling_salt(seed, k), where)
         out.append(np.column_stack([ax + pts[:, 0] * tile_px, ay + pts[:, 1] * tile_px]))
     return out
+
+
+def plane_axes(normal) -> tuple[np.ndarray, np.ndarray]:
+    """The plane's own 2D axes (unit, orthogonal to ``normal`` and to each other): the
+    world axis least along the normal, crossed with it, and the normal crossed with that."""
+    n = np.asarray(normal, float)
+    n = n / np.linalg.norm(n)
+    e = np.eye(3)[int(np.argmin(np.abs(n)))]
+    u = np.cross(n, e)
+    u /= np.linalg.norm(u)
+    return u, np.cross(n, u)
+
+
+def project(camera: Camera, world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World points ``(N, 3)`` to framebuffer pixels ``(N, 2)`` (GL, origin bottom left) and eye depths."""
+    w, h = camera.size
+    hom = np.column_stack([world, np.ones(len(world))])
+    eye = hom @ camera.view.T
+    clip = eye @ camera.proj.T
+    ndc = clip[:, :2] / clip[:, 3:4]
+    return np.column_stack([(ndc[:, 0] + 1) * w / 2.0, (ndc[:, 1] + 1) * h / 2.0]), -eye[:, 2]
+
+
+def _frustum_on_plane(camera: Camera, point, normal, margin_px: float) -> np.ndarray:
+    """Where the view frustum (widened by ``margin_px``) cuts the plane: polygon vertices, world."""
+    w, h = camera.size
+    mx, my = 1.0 + 2.0 * margin_px / w, 1.0 + 2.0 * margin_px / h
+    inv = np.linalg.inv(camera.proj @ camera.view)
+    corners = []
+    for z in (-1.0, 1.0):
+        for y in (-my, my):
+            for x in (-mx, mx):
+                c = inv @ np.array([x, y, z, 1.0])
+                corners.append(c[:3] / c[3])
+    c = np.array(corners)   # index bits: x, y, z
+    n = np.asarray(normal, float)
+    side = (c - np.asarray(point, float)) @ n
+    hits = []
+    for a in range(8):
+        for bit in (1, 2, 4):
+            b = a | bit
+            if b == a:
+                continue
+            sa, sb = side[a], side[b]
+            if sa == 0.0:
+                hits.append(c[a])
+            elif sa * sb < 0:
+                hits.append(c[a] + (c[b] - c[a]) * (sa / (sa - sb)))
+    return np.array(hits).reshape(-1, 3)
+
+
+def _plane_points(camera: Camera, ts, point, normal, density_px: float, radius: float, salt: int, cover) -> np.ndarray:
+    """Plane anchoring: dots from Wang tiles in the plane's own coordinates, projected."""
+    o = np.asarray(point, float)
+    u, v = plane_axes(normal)
+    hits = _frustum_on_plane(camera, o, normal, radius + 1.0)
+    if len(hits) < 3:
+        return np.zeros((0, 2))
+    uv = np.column_stack([(hits - o) @ u, (hits - o) @ v]) / TILE_MM
+    rect = (*uv.min(axis=0), *uv.max(axis=0))
+
+    def world(t: np.ndarray) -> np.ndarray:
+        return o + np.outer(t[:, 0], u * TILE_MM) + np.outer(t[:, 1], v * TILE_MM)
+
+    def screen_area(t: np.ndarray) -> np.ndarray:
+        """Framebuffer px^2 per level-0 tile^2 at plane points ``t`` (tile units)."""
+        e = 1e-4
+        p0, _ = project(camera, world(t))
+        pu, _ = project(camera, world(t + (e, 0.0)))
+        pv, _ = project(camera, world(t + (0.0, e)))
+        du, dv = (pu - p0) / e, (pv - p0) / e
+        return np.abs(du[:, 0] * dv[:, 1] - du[:, 1] * dv[:, 0])
+
+    # the densest place the dots can land sets how far down the recursion goes: the
+    # polygon's vertices (perspective is densest at its ends) and a grid over it
+    gx, gy = np.meshgrid(np.linspace(rect[0], rect[2], 9), np.linspace(rect[1], rect[3], 9))
+    probe = np.concatenate([uv, np.column_stack([gx.ravel(), gy.ravel()])])
+    _, depth = project(camera, world(probe))
+    if not camera.orthographic:
+        probe = probe[depth > camera.near]
+    if len(probe) == 0:
+        return np.zeros((0, 2))
+    area = screen_area(probe)
+    if cover is not None:
+        where = _PlaneCover(cover, camera, world)
+    else:
+        where = None
+    tau_star = ts.tau_for_density(density_px * float(area.max()) * 1.05)
+    if density_px * float(np.abs(uv.max(0) - uv.min(0)).prod()) * float(area.max()) > 4 * MAX_DOTS:
+        # the plane runs off towards the camera: no further than the scene's far reach
+        tau_star = ts.tau_for_density(density_px * float(np.median(area)) * 4.0)
+    pts, tau = select_points(ts, rect, tau_star, salt, where)
+    if len(pts) == 0:
+        return np.zeros((0, 2))
+    xy, depth = project(camera, world(pts))
+    keep = tau <= ts.taus_for_density(density_px * screen_area(pts))
+    if not camera.orthographic:
+        keep &= depth > camera.near
+    w, h = camera.size
+    m = radius + 1.0
+    keep &= (xy[:, 0] > -m) & (xy[:, 0] < w + m) & (xy[:, 1] > -m) & (xy[:, 1] < h + m)
+    return xy[keep]
+
+
+class _PlaneCover:
+    """`select_points`' ``where`` for plane anchoring: a tile rectangle's screen
+    bounding box (all of the frame where a corner is behind the eye) on a `_BlockCover`
+    of framebuffer pixels."""
+
+    def __init__(self, cover: "_BlockCover", camera: Camera, world):
+        self.cover, self.camera, self.world = cover, camera, world
+
+    def __call__(self, x0, y0, x1, y1) -> np.ndarray:
+        x0, y0, x1, y1 = (np.asarray(a, float) for a in (x0, y0, x1, y1))
+        n = len(x0)
+        corners = np.concatenate([np.column_stack([x0, y0]), np.column_stack([x1, y0]), np.column_stack([x0, y1]), np.column_stack([x1, y1])])
+        xy, depth = project(self.camera, self.world(corners))
+        xy, depth = xy.reshape(4, n, 2), depth.reshape(4, n)
+        lo, hi = xy.min(axis=0), xy.max(axis=0)
+        if not self.camera.orthographic:
+            behind = (depth <= self.camera.near).any(axis=0)
+            w, h = self.camera.size
+            lo[behind] = (0.0, 0.0)
+            hi[behind] = (w, h)
+        return self.cover(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1])
 
 
 class _BlockCover:
@@ -143,6 +280,7 @@ class Stipple(Node):
         dot_size: float = Field(2.0, ge=0.5, le=32, description="Dot diameter in output pixels at 96 dpi.")
         seed: int = Field(1, ge=0, le=2**31 - 1, description="Builds the Wang tile set (cached); another seed, other dots.")
         cull: bool = Field(True, description="Read the mask back to skip tiles far from gray matter (same dots, less CPU time).")
+        anchoring: Literal["screen", "plane"] = Field("screen", description="Dots on a screen-parallel plane through the plane's point (the paper's, best for stills), or in the cutting plane itself, projected with it, so they stay on the gray matter as the view turns (animations, stereo).")
 
     def run(self, ctx, planes, mask):
         import moderngl  # a frame needs GL; listing and validating nodes do not
@@ -161,7 +299,7 @@ class Stipple(Node):
                 origin = region[:2]
             labels = ctx.gpu.read_texture(mask.texture, region)[::-1, :, 0]
         t1 = time.perf_counter()
-        points = stipple_points(cam, planes, p.tone, p.dot_size, p.seed, labels, origin)
+        points = stipple_points(cam, planes, p.tone, p.dot_size, p.seed, labels, origin, p.anchoring)
         n = sum(len(a) for a in points)
         #: what the last run did: for benchmarks and the editor's status line
         self.last_run = {"readback_s": t1 - t0, "generate_s": time.perf_counter() - t1, "dots": n}

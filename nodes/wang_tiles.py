@@ -143,6 +143,17 @@ class TileSet:
         tau = float(np.interp(density, self.table_density, self.table_tau))
         return tau * scale
 
+    def taus_for_density(self, density: np.ndarray) -> np.ndarray:
+        """`tau_for_density` of each entry of an array of densities."""
+        d = np.maximum(np.asarray(density, float), 0.0)
+        top = float(self.table_density[-1])
+        # the number of levels to go down: four times the density each
+        steps = np.where(d > top, np.ceil(np.log(np.maximum(d, 1e-300) / top) / math.log(4.0) - 1e-12), 0.0)
+        steps = np.maximum(steps, 0.0)
+        scale = 4.0**steps
+        tau = np.interp(d / scale, self.table_density, self.table_tau) * scale
+        return np.where(d > 0, tau, 0.0)
+
 
 def _tile_index(n, e, s, w):
     return n + N_COLOURS * e + N_COLOURS**2 * s + N_COLOURS**3 * w

@@ -225,3 +225,108 @@ def test_a_tile_of_the_frame_gets_the_same_dots():
     assert len(b_in) == inside.sum()
     d, _ = cKDTree(a[inside] - origin).query(b_in)
     assert d.max() < 1e-6
+
+
+# ------------------------------------------------------------- plane anchoring
+def _view_camera(size=(200, 200), **view):
+    from inkgraph.camera import make_camera
+    from inkgraph.view import View
+
+    return make_camera(View(**view), BOUNDS, size)
+
+
+def _on_plane(cam, xy, point, normal):
+    """The points of the plane ``(point, normal)`` that framebuffer pixels ``xy`` (GL) show."""
+    w, h = cam.size
+    inv = np.linalg.inv(cam.proj @ cam.view)
+    ndc = np.column_stack([xy[:, 0] / w * 2 - 1, xy[:, 1] / h * 2 - 1])
+    ends = [np.column_stack([ndc, np.full(len(xy), z), np.ones(len(xy))]) @ inv.T for z in (-1.0, 1.0)]
+    a, b = (e[:, :3] / e[:, 3:] for e in ends)
+    t = ((point - a) @ normal) / ((b - a) @ normal)
+    return a + (b - a) * t[:, None]
+
+
+@pytest.mark.parametrize("azimuth,elevation,zoom", [(20, 10, 1.0), (-15, 20, 2.0), (5, -10, 1.5)])
+def test_plane_anchored_dots_move_with_the_plane(azimuth, elevation, zoom):
+    """After a 5 degree orbit, the dots are where the plane's motion (the cameras' own
+    projections) carries them; screen anchoring slides them over the plane."""
+    from inkgraph.nodes.stipple import project
+
+    point, normal = (np.asarray(x, float) for x in planes().planes[0])
+    a = _view_camera(azimuth=azimuth, elevation=elevation, zoom=zoom)
+    b = _view_camera(azimuth=azimuth + 5, elevation=elevation, zoom=zoom)
+    for anchoring, least, most in (("plane", 0.95, 1.0), ("screen", 0.0, 0.8)):
+        pa = stipple_points(a, planes(), 0.2, 2.0, 1, anchoring=anchoring)[0]
+        pb = stipple_points(b, planes(), 0.2, 2.0, 1, anchoring=anchoring)[0]
+        carried, _ = project(b, _on_plane(a, pa, point, normal))
+        inside = np.all((carried > 2) & (carried < 198), axis=1)
+        assert inside.sum() > 1000
+        d, _ = cKDTree(pb).query(carried[inside])
+        assert least <= (d <= 1.0).mean() <= most, anchoring
+
+
+@pytest.mark.parametrize("azimuth,elevation", [(0, 0), (25, 15), (-30, 5)])
+@pytest.mark.parametrize("zoom", [1.0, 2.0, 4.0])
+def test_plane_anchored_tone_stays_at_the_target(gl, azimuth, elevation, zoom):
+    """The density follows the plane's foreshortening: the same ink on screen."""
+    cam = _view_camera((160, 160), azimuth=azimuth, elevation=elevation, zoom=zoom)
+    m = testing.texture(np.full((160, 160), GRAY0, np.uint8))
+    m.camera = cam
+    for tone in (0.12, 0.3):
+        node = Stipple({"tone": tone, "dot_size": 2.0, "anchoring": "plane"})
+        ink = testing.read(testing.run_node(node, camera=cam, planes=planes(), mask=m)["ink"])[..., 0] / 255.0
+        assert ink.mean() == pytest.approx(tone, rel=0.10)
+
+
+def test_plane_anchored_zoom_coherence():
+    one = stipple_points(_view_camera((160, 160), azimuth=20, elevation=10, zoom=1.0), planes(), 0.15, 3.0, 1, anchoring="plane")[0]
+    two = stipple_points(_view_camera((160, 160), azimuth=20, elevation=10, zoom=2.0), planes(), 0.15, 3.0, 1, anchoring="plane")[0]
+    centre = np.array([80.0, 80.0])
+    mapped = centre + 2.0 * (one - centre)
+    inside = np.all((mapped > 3) & (mapped < 157), axis=1)
+    assert inside.sum() > 50
+    dist, _ = cKDTree(two).query(mapped[inside])
+    assert (dist <= 1.0).mean() >= 0.95
+    assert len(two) > 3 * inside.sum()
+
+
+def test_plane_anchored_stipples_are_blue_noise_on_screen():
+    cam = _view_camera((240, 240), azimuth=20, elevation=10, zoom=1.5)
+    pts = stipple_points(cam, planes(), tone=0.2, dot_size=2.5, seed=1, anchoring="plane")[0]
+    _blue_noise(pts[np.all((pts >= 0) & (pts < 240), axis=1)], 240.0)
+
+
+def test_plane_anchored_tiles_and_culling_change_no_dot():
+    from inkgraph.camera import make_camera
+    from inkgraph.view import View
+
+    view = View(zoom=2.0, azimuth=20, elevation=10)
+    full = make_camera(view, BOUNDS, (200, 160))
+    x, y, w, h = 120, 30, 60, 50
+    part = make_camera(view, BOUNDS, (200, 160), tile=(x, y, w, h))
+    a = stipple_points(full, planes(), 0.2, 2.0, 1, anchoring="plane")[0]
+    b = stipple_points(part, planes(), 0.2, 2.0, 1, anchoring="plane")[0]
+    origin = np.array([x, 160 - y - h])
+    inside = np.all((a >= origin) & (a < origin + (w, h)), axis=1)
+    b_in = b[np.all((b >= 0) & (b < (w, h)), axis=1)]
+    assert inside.sum() > 20 and len(b_in) == inside.sum()
+    assert cKDTree(a[inside] - origin).query(b_in)[0].max() < 1e-6
+    # culling by a mask (bottom row first) keeps exactly the dots that land on it
+    mask = np.zeros((160, 200), np.uint8)
+    mask[20:70, 30:90] = GRAY0
+    culled = stipple_points(full, planes(), 0.2, 2.0, 1, mask, anchoring="plane")[0]
+    on = (a[:, 0] >= 30) & (a[:, 0] < 90) & (a[:, 1] >= 20) & (a[:, 1] < 70)
+    assert on.sum() > 20 and len(culled) < len(a)
+    assert cKDTree(culled).query(a[on])[0].max() < 1e-6
+
+
+def test_a_turntable_anchors_the_stipples_on_their_planes():
+    from inkgraph.animate import turntable_sets
+    from inkgraph.graphfile import load_graph
+    from inkgraph.resources import presets_root
+
+    g = load_graph(str(presets_root() / "fig01_in_situ.json"))
+    assert turntable_sets(g) == ['stipple.anchoring="plane"']
+    g.nodes["stipple"].params["anchoring"] = "screen"          # the graph's own choice stays
+    assert turntable_sets(g) == []
+    assert turntable_sets(load_graph(str(presets_root() / "hatched_brain.json"))) == []
