@@ -1,5 +1,4 @@
 """inkgraph's built-in nodes, one technique per module (installed as ``inkgraph.nodes``)."""
-from .activation import ActivationContours
 from .annotate import Annotate
 from .composite import Composite
 from .cutting_planes import CuttingPlanes
@@ -34,7 +33,6 @@ __all__ = [
     "Stipple",
     "PlaneSlice",
     "PlaneGrid",
-    "ActivationContours",
     "StreamlineSelect",
     "Annotate",
 ]
