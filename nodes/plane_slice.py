@@ -14,7 +14,7 @@ from inkgraph.ports import PlanesData, TextureData, VolumeData
 from .plane_mask import gray_code
 from .stipple import stipple_points
 
-__all__ = ["PlaneSlice", "auto_window", "halftone_points"]
+__all__ = ["PlaneSlice", "auto_window", "finite_volume", "halftone_points"]
 
 
 def auto_window(volume: VolumeData) -> tuple[float, float]:
@@ -84,7 +84,7 @@ def halftone_points(camera, planes: PlanesData, tone: np.ndarray, labels: np.nda
     return out
 
 
-def _finite(volume: VolumeData) -> VolumeData:
+def finite_volume(volume: VolumeData) -> VolumeData:
     """``volume`` with NaN and infinite voxels read as 0, as the readers read them (a
     NaN would spread through the trilinear filter); the copy is made once per volume."""
     copy = volume.cached(("finite copy",), lambda: None if np.isfinite(volume.array).all()
@@ -173,7 +173,7 @@ class PlaneSlice(Node):
         selected = sum(1 << k for k in (p.planes or range(len(planes))))
         cam = mask.camera or ctx.camera
         size = cam.size
-        volume = _finite(volume)
+        volume = finite_volume(volume)
         low, width = self.window_range(volume)
         tone, label, rest = ctx.texture(size, 1, "f1"), ctx.texture(size, 1, "f1"), ctx.texture(size, 1, "f1")
         equations = np.zeros((PlanesData.MAX_PLANES, 4), "f4")
