@@ -1,4 +1,5 @@
 """inkgraph's built-in nodes, one technique per module (installed as ``inkgraph.nodes``)."""
+from .activation import ActivationContours
 from .annotate import Annotate
 from .composite import Composite
 from .cutting_planes import CuttingPlanes
@@ -33,6 +34,7 @@ __all__ = [
     "Stipple",
     "PlaneSlice",
     "PlaneGrid",
+    "ActivationContours",
     "StreamlineSelect",
     "Annotate",
 ]
