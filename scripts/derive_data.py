@@ -842,9 +842,9 @@ def write_tck(streams, path):
 def main() -> int:
     src = locate_sources()
     if OUT.exists():
-        for sub in ("icbm152_2009a", "synthetic", "bundles"):
+        for sub in ("icbm152_2009a", "synthetic", "bundles", "activation"):
             shutil.rmtree(OUT / sub, ignore_errors=True)
-    for sub in ("icbm152_2009a", "synthetic", "bundles"):
+    for sub in ("icbm152_2009a", "synthetic", "bundles", "activation"):
         (OUT / sub).mkdir(parents=True, exist_ok=True)
     (OUT / "__init__.py").write_text('"""Bundled default dataset for inkgraph '
                                      '(see PROVENANCE.md)."""\n')
@@ -914,6 +914,8 @@ def main() -> int:
     write_nifti(make_img(tumour, aff, descrip="SYNTHETIC tumour (1=tumour)"),
                 OUT / "synthetic/tumour_synthetic.nii.gz")
 
+    src["activation"] = make_activation(OUT / "activation/motor_10426_zmap.nii.gz")
+
     write_provenance(src, vol_info, shape, aff, before, after, A, params, centre,
                      history, outside_grid, groups, skull_info, tumour_info, surface_info,
                      bundle_steps)
@@ -925,6 +927,100 @@ def main() -> int:
     print("  dropped:", dropped, " warp:", warp_info["displacement_mm_max"], "mm max")
     print("  tumour points inside:", tumour_info["streamline_points_inside"])
     return 0
+
+
+# ---------------------------------------------------------------- activation
+ACTIVATION_SLOPE = 0.01   # z stored as int16 hundredths
+
+
+def make_activation(path: Path) -> dict:
+    """nilearn's sample motor activation (NeuroVault image 10426, a z-map of the 'left vs
+    right button press' contrast on a 3 mm LAS grid), cropped to its non-zero voxels'
+    box plus one voxel and stored as int16 hundredths (scl_slope 0.01): a small copy on
+    its own grid and voxel order, which inkgraph resamples through the affine.
+
+    nilearn is used only to locate the file (``load_sample_motor_activation_image``
+    returns its path inside the wheel, ``nilearn/datasets/data/image_10426.nii.gz``).
+    """
+    from nilearn.datasets import load_sample_motor_activation_image
+
+    source = Path(load_sample_motor_activation_image())
+    img = nib.load(source)
+    z = np.asarray(img.get_fdata(), np.float64)
+    finite = np.isfinite(z)
+    z = np.where(finite, z, 0.0)
+    nz = np.argwhere(z != 0)
+    lo = np.maximum(nz.min(0) - 1, 0)
+    hi = np.minimum(nz.max(0) + 2, np.array(z.shape))
+    crop = z[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
+    aff = shifted_affine(img.affine, lo)
+    q = np.rint(crop / ACTIVATION_SLOPE).astype(np.int16)
+    out = nib.Nifti1Image(np.ascontiguousarray(q), aff)
+    out.header.set_data_dtype(np.int16)
+    out.header.set_xyzt_units("mm")
+    out.set_qform(aff, code=4)  # 4 = MNI152
+    out.set_sform(aff, code=4)
+    out.header.set_slope_inter(ACTIVATION_SLOPE, 0.0)
+    out.header["descrip"] = b"NeuroVault 10426 z-map (left vs right button press)"
+    write_nifti(out, path)
+    stored = q * ACTIVATION_SLOPE
+    peak_pos = np.unravel_index(int(np.argmax(stored)), stored.shape)
+    peak_neg = np.unravel_index(int(np.argmin(stored)), stored.shape)
+    return {
+        "source_file": source.name,
+        "source_sha256": sha256(source),
+        "source_shape": list(img.shape),
+        "source_axcodes": "".join(nib.aff2axcodes(img.affine)),
+        "source_nonfinite_voxels": int((~finite).sum()),
+        "crop_lo": lo.tolist(),
+        "grid_shape": list(q.shape),
+        "affine": np.round(aff, 6).tolist(),
+        "voxel_mm": [float(x) for x in np.round(np.sqrt((aff[:3, :3] ** 2).sum(0)), 6)],
+        "z_range": [float(stored.min()), float(stored.max())],
+        "max_quantisation_error": float(np.abs(stored - crop).max()),
+        "peak_positive_mm": np.round(apply_affine(aff, np.array([peak_pos], float))[0], 3).tolist(),
+        "peak_negative_mm": np.round(apply_affine(aff, np.array([peak_neg], float))[0], 3).tolist(),
+        "located_with": "nilearn.datasets.load_sample_motor_activation_image()",
+    }
+
+
+def activation_provenance(prov: dict, info: dict) -> None:
+    """The activation's source, description and licence in ``prov`` (in place)."""
+    prov["sources"]["neurovault_10426"] = {
+        "package": "nilearn", "version": pkg_version("nilearn"),
+        "package_path": "nilearn/datasets/data/", "file": info["source_file"],
+        "sha256": info["source_sha256"], "located_with": info["located_with"],
+        "original_url": "https://neurovault.org/images/10426/",
+        "contrast": "left vs right button press (z-map)",
+    }
+    prov["activation"] = {k: v for k, v in info.items() if not k.startswith("source_file")}
+    prov["files"]["activation/motor_10426_zmap.nii.gz"]["source"] = "neurovault_10426"
+    prov["licences"]["neurovault_10426"] = (
+        "NeuroVault's terms release the images shared there under CC0 (public domain "
+        "dedication); not checked against this image's own collection page; carried by "
+        "the nilearn wheel (BSD-3-Clause)")
+
+
+def activation_md(prov: dict) -> str:
+    """PROVENANCE.md's section on the activation map."""
+    a, s = prov["activation"], prov["sources"]["neurovault_10426"]
+    return f"""
+## Brain activation (`activation/motor_10426_zmap.nii.gz`)
+
+nilearn's sample motor activation: NeuroVault image 10426
+(<{s['original_url']}>), the z-map of the "{s['contrast'].split(' (')[0]}"
+contrast, shipped inside the nilearn {s['version']} wheel as
+`{s['package_path']}{s['file']}` (sha256 `{s['sha256'][:16]}...`), located with
+`{s['located_with']}` and read with nibabel. Kept on its own grid: {a['source_shape']}
+voxels of {a['voxel_mm'][0]:g} mm, {a['source_axcodes']} voxel order (the bundled
+T1 is 1 mm RAS, so every figure resamples it through its affine), cropped to the box
+of its non-zero voxels plus one voxel ({a['grid_shape']}, first voxel
+{a['crop_lo']} of the source), stored as int16 hundredths of z (scl_slope
+{ACTIVATION_SLOPE:g}; largest rounding error {a['max_quantisation_error']:.4f}).
+z from {a['z_range'][0]:.2f} to {a['z_range'][1]:.2f}; the positive peak at
+{a['peak_positive_mm']} mm, the negative at {a['peak_negative_mm']} mm (world RAS).
+Licence: {prov['licences']['neurovault_10426']}.
+"""
 
 
 # ---------------------------------------------------------------- provenance
@@ -968,6 +1064,7 @@ OUTPUT_DESCRIPTIONS = {
                                 "cc_forceps_major, reference = t1 grid", False),
     "bundles/all_bundles.tck": ("all three bundles (af_l, cst_r, cc_forceps_major in "
                                 "that order), MRtrix .tck (RAS mm)", False),
+    "activation/motor_10426_zmap.nii.gz": ("nilearn's sample motor activation (NeuroVault image 10426, left vs right button press): z-map on its own 3 mm LAS grid, cropped to its non-zero box + 1 voxel, int16 x scl_slope 0.01", False),
 }
 
 
@@ -1084,8 +1181,9 @@ def write_provenance(src, vol_info, shape, aff, before, after, A, params, centre
         },
         "files": files,
     }
+    activation_provenance(prov, src["activation"])
     (OUT / "provenance.json").write_text(json.dumps(prov, indent=2, sort_keys=False) + "\n")
-    (OUT / "PROVENANCE.md").write_text(provenance_md(prov))
+    (OUT / "PROVENANCE.md").write_text(provenance_md(prov) + activation_md(prov))
 
 
 def _at_bounds(p):

@@ -206,3 +206,21 @@ def test_a_4d_map_with_volume_index_renders(write_graph, tmp_path, gl):
     out_png = tmp_path / "out.png"
     assert main(["render", str(write_graph(doc)), "-o", str(out_png), "--size", "64x64"]) == 0
     assert out_png.exists()
+
+
+def test_the_bundled_motor_map_and_its_preset(gl):
+    """nilearn's motor z-map ships on its own 3 mm LAS grid; the preset draws its clusters
+    (thresholds at the map's peak draw almost nothing)."""
+    import inkgraph
+    from inkgraph.readers import read_volume
+    from inkgraph.resources import data_root, presets_root
+
+    z = read_volume(data_root() / "activation" / "motor_10426_zmap.nii.gz", None)
+    assert np.allclose(np.abs(np.diag(z.affine)[:3]), 3.0) and z.affine[0, 0] < 0      # 3 mm, L first
+    assert 7.9 < z.array.max() < 8.0 and -8.0 < z.array.min() < -7.9
+    g = inkgraph.load(presets_root() / "fig_experts_activation.json")
+    img = np.asarray(g.render(size=(240, 228), ssaa=1))[..., 0]
+    g.nodes["activation"].params["thresholds"] = [7.9]
+    peak_only = np.asarray(g.render(size=(240, 228), ssaa=1))[..., 0]
+    assert ((img < 128) & (peak_only >= 128)).sum() > 150
+    z.release()
