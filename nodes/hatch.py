@@ -73,11 +73,12 @@ class HatchLayer(Node):
         offset: float = Field(0.0, ge=-1000, le=1000, description="Shift of the planes along their normals, mm.")
         surface: Literal["planes", "folded", "cylinders", "spheres"] = Field("planes", description="Cutting surfaces: planes P.N; folded |P-C|.N (the paper's rounded variant); cylinders about N; spheres about the scene centre C.")
         zoom_adapt: Literal["octaves", "continuous"] = Field("octaves", description="Keep lines in place and add new ones between them (octaves), or rescale the spacing continuously (the paper's simple method).")
-        wobble: float = Field(0.0, ge=0, le=1, description="Hand-drawn look: stable noise displacing lines, as a fraction of the spacing (paper §4.3 future work).")
+        wobble: float = Field(0.0, ge=0, le=1, description="Hand-drawn look: stable noise displacing lines, as a fraction of the spacing at zoom 1; fixed to the surface, so it does not swim when the view turns or zooms (paper §4.3 future work).")
         wobble_scale: float = Field(12.0, gt=0, le=500, description="Size of the wobble's noise features, mm.")
         objects: list[int] = Field(default_factory=list, description="Object ids to hatch; empty = all.")
         halo_thin: float = Field(0.9, ge=0, le=1, description="With a halo input: fraction of the line width lost where the halo is full.")
         halo_fade: float = Field(0.0, ge=0, le=1, description="With a halo input: how much lighter lines get where the halo is full.")
+        taper: float = Field(0.0, ge=0, le=0.5, description="Tapered stroke ends: lines thin to a point over this much occlusion before the place where the occlusion ends them (0: full width to the end).")
         hysteresis: float = Field(0.02, ge=0, le=0.5, description="Occlusion band around each layer's threshold in which a line the occlusion selects keeps going (0: a hard threshold).")
         min_length: float = Field(4.0, ge=0, le=100, description="Strokes shorter than this many line widths are not drawn (0: all are).")
 
@@ -147,9 +148,10 @@ class HatchLayer(Node):
                 u_spacing=spacing,
                 u_blend=growth,
                 u_grow=GROW_PERIOD * spacing,
-                u_taper=max(TAPER_WIDTHS * p.width * cam.pixel_scale / cam.px_per_mm, 1e-6),
+                u_grow_taper=max(TAPER_WIDTHS * p.width * cam.pixel_scale / cam.px_per_mm, 1e-6),
+                u_end_taper=p.taper,
                 u_center=tuple(float(x) for x in cam.center),
-                u_wobble=p.wobble,
+                u_wobble=p.wobble * self.reference_spacing_mm(cam),
                 u_wobble_scale=p.wobble_scale,
                 u_offset=p.offset,
                 u_radius=p.width * cam.pixel_scale,
@@ -219,6 +221,16 @@ class HatchLayer(Node):
             keep_any |= keep[labels]
         out = np.where(keep_any, value, 0).astype(np.uint8)
         ink.write(np.ascontiguousarray(out[::-1]).tobytes(), viewport=(x0, y0, x1 - x0, y1 - y0), alignment=1)
+
+    def reference_spacing_mm(self, cam) -> float:
+        """``spacing`` in mm at zoom 1: the same at every zoom, view and eye of the frame.
+
+        From the camera's depth range, which spans the scene's bounding sphere (1.05 of
+        its radius either side of the centre) whatever the zoom, and the frame's shorter
+        side, which zoom 1 fits to that sphere."""
+        fw, fh = cam.frame_size or cam.size
+        half_short = min(fw, fh) / 2.0
+        return self.params.spacing * cam.pixel_scale * (0.5 * (cam.far - cam.near)) / half_short
 
     def spacing_mm(self, cam) -> tuple[float, float]:
         """World spacing ``d`` of the coarse line family and the half-family's drawn fraction.

@@ -24,7 +24,8 @@ uniform vec2 u_size;
 uniform float u_spacing;        // d, mm (the coarse family)
 uniform float u_blend;          // growth of the half-spacing family, 0..1 (-1: none), see HatchLayer.spacing_mm
 uniform float u_grow;           // length of a growing line's period, mm
-uniform float u_taper;          // length of a growing line's tapered end, mm
+uniform float u_grow_taper;     // length of a growing line's tapered end, mm
+uniform float u_end_taper;      // occlusion below a line's end over which it thins to a point (0: none)
 uniform float u_offset;         // phase of the planes, mm
 uniform float u_radius;         // neighbourhood radius (line width), framebuffer px
 uniform vec3 u_normals[4];
@@ -58,7 +59,7 @@ uniform vec3 u_normals[4];
 // the occlusion selects it surely (1), only within the hysteresis band (0.5), or not at
 // all (0).  Without a second target f_state goes nowhere and u_hysteresis is 0.
 uniform vec3 u_center;
-uniform float u_wobble;         // fraction of the spacing
+uniform float u_wobble;         // mm: the wobble's amplitude, the same at any zoom and view
 uniform float u_wobble_scale;   // mm
 uniform float u_lit;
 uniform float u_step;
@@ -92,7 +93,9 @@ float distance_to_origin(vec3 p, vec3 n) {
     float d = dot(p, n);
 #endif
 #if WOBBLE
-    d += u_wobble * u_spacing * ink_noise(p / u_wobble_scale);
+    // a smooth warp of the cutting surfaces fixed to the surface: their level sets never
+    // cross, and they do not move when the view turns or the zoom changes
+    d += u_wobble * ink_noise(p / u_wobble_scale);
 #endif
     return d + u_offset;
 }
@@ -154,6 +157,8 @@ void main() {
         float threshold = u_lit - float(k) * u_step;   // thresholds fall with k
         bool on = ao < threshold + hyst;
         float sure = ao < threshold - hyst ? 1.0 : 0.5;
+        // tapered ends: where the occlusion rises to where the line stops, the pen lifts
+        float lift = u_end_taper > 0.0 ? clamp((threshold + hyst - ao) / u_end_taper, 0.0, 1.0) : 1.0;
 #else
         bool on = true;
         float sure = 1.0;
@@ -177,13 +182,16 @@ void main() {
                 float t = fract(dot(c.xyz, along) / u_grow + ink_hash(vec3(float(k) * 7.0 + 0.5, float(m), 3.0)));
                 float to_end = min(t, grown - t) * u_grow;     // mm to the nearer end
                 on = on && t < grown;
-                taper = clamp(to_end / u_taper, 0.0, 1.0);
+                taper = clamp(to_end / u_grow_taper, 0.0, 1.0);
             }
         }
 #endif
         vec2 g = vec2(distance_to_origin(c.xyz + dx, n) - dist, distance_to_origin(c.xyz + dy, n) - dist);
         vec2 a = abs(g);   // max over the 8 directions of -g.dir, in closed form:
         float reach = max(max(a.x, a.y), (a.x + a.y) * 0.70710678);
+#if AO_GUIDED
+        taper *= lift;
+#endif
         bool below = dist - band * unit < r * taper * reach;
         hit = hit || (on && below);
         state[k] = on && below ? sure : 0.0;

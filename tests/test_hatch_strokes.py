@@ -109,3 +109,62 @@ def test_a_stroke_cut_by_the_frame_is_kept(gl):
     ao[:, 124:] = 100
     pen = _quad_ink(ao)
     assert pen[:, 124:].sum() == _quad_ink(ao, min_length=0.0)[:, 124:].sum() > 20
+
+
+# ------------------------------------------------------------- stroke character
+def _column_widths(ink, cols):
+    """Mean vertical run length of the lines crossing each of ``cols``."""
+    out = []
+    for x in cols:
+        d = np.diff(np.concatenate([[0], ink[:, x].astype(int), [0]]))
+        runs = np.flatnonzero(d == -1) - np.flatnonzero(d == 1)
+        out.append(runs.mean() if len(runs) else 0.0)
+    return np.array(out)
+
+
+def test_tapered_ends_thin_the_lines_where_the_occlusion_ends_them(gl):
+    """Occlusion rising from 0.5 (left) to 1 (right): the lines stop near lit = 0.8; with
+    a taper they thin towards that end instead of stopping at full width."""
+    ramp = np.linspace(0.5, 1.0, 128)
+    ao = (np.tile(ramp, (128, 1)) * 255).round().astype(np.uint8)[..., None]
+    blunt = _quad_ink(ao, width=3.0)
+    tapered = _quad_ink(ao, width=3.0, taper=0.1)
+    end = int(np.flatnonzero(blunt.any(axis=0)).max())          # the last inked column
+    far, near = range(8, 24), range(end - 10, end - 3)
+    assert _column_widths(blunt, near).mean() == pytest.approx(_column_widths(blunt, far).mean(), rel=0.2)
+    assert _column_widths(tapered, far).mean() == pytest.approx(_column_widths(blunt, far).mean(), rel=0.1)
+    assert _column_widths(tapered, near).mean() < 0.6 * _column_widths(tapered, far).mean()
+
+
+def _wobbly(zoom, azimuth=0.0):
+    mesh = testing.quad(normal=(-1, 0, 0), half=50)
+    cam = testing.camera([mesh.bounds], (128, 128), {"projection": "orthographic", "zoom": zoom, "azimuth": azimuth})
+    gb = testing.run_node(GBuffer(), camera=cam, meshes=[mesh])["gbuffer"]
+    node = HatchLayer({"spacing": 8, "width": 1.5, "directions": [(0, 0, 1)], "ao_guided": False, "wobble": 0.4, "wobble_scale": 20.0})
+    ink = testing.read(testing.run_node(node, camera=cam, gbuffer=gb)["ink"])[..., 0] > 127
+    return ink, cam, node
+
+
+def test_wobbly_lines_stay_put_on_the_surface_when_zooming_across_an_octave(gl):
+    """The wobble is a warp fixed to the surface: zooming in (here past an octave of the
+    spacing) keeps every line where it was and adds new ones between them."""
+    a, cam_a, node = _wobbly(2.0)
+    b, cam_b, _ = _wobbly(3.0)
+    assert node.spacing_mm(cam_a)[0] != node.spacing_mm(cam_b)[0]     # another octave
+    hits, total = 0, 0
+    for col in (40, 64, 88):                                   # map each line pixel of a to b
+        z = (63.5 - np.flatnonzero(a[:, col])) / cam_a.px_per_mm     # world z (image up)
+        x = (col + 0.5 - 64) / cam_a.px_per_mm                       # across (image right)
+        cb = int(round(64 + x * cam_b.px_per_mm - 0.5))
+        rows = np.round(63.5 - z * cam_b.px_per_mm).astype(int)
+        ok = (rows > 2) & (rows < 125)
+        hits += sum(b[max(r - 1, 0) : r + 2, cb - 1 : cb + 2].any() for r in rows[ok])
+        total += int(ok.sum())
+    assert total > 40 and hits / total > 0.95
+
+
+def test_the_wobble_is_the_same_at_every_zoom_and_view(gl):
+    _, cam_a, node = _wobbly(1.0)
+    _, cam_b, _ = _wobbly(3.7, azimuth=40.0)
+    assert node.reference_spacing_mm(cam_a) == pytest.approx(node.reference_spacing_mm(cam_b))
+    assert node.reference_spacing_mm(cam_a) == pytest.approx(8 / cam_a.px_per_mm, rel=0.06)   # the spacing at zoom 1
