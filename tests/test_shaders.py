@@ -66,6 +66,7 @@ def variants() -> dict[str, dict[str, tuple]]:
         "annotate": {}, "composite_fibers": {}, "fiber": {"SHARED_STYLE": BOOL}, "gbuffer": {}, "marching_cubes": {}, "plane_mask": {},
         "ssao_denoise": {}, "stipple": {}, "plane_slice": {},
         "plane_grid": {"COORDS": BOOL},
+        "activation": {"SURFACE": BOOL},
     }
 
 
