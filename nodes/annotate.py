@@ -1,24 +1,19 @@
 """`Annotate`: scale bar, orientation letters, legend, title and labelled points over the figure."""
 from __future__ import annotations
 
-import functools
-import math
 from typing import Literal, Optional
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from inkgraph.errors import DataError
+from inkgraph.annotations import _frame, load_font, orientation_letters, project, scale_bar_pixels
 from inkgraph.node import Input, Node, NodeParams, Output
 from inkgraph.ports import TextureData
 from inkgraph.view import Vec3
 
-__all__ = ["Annotate", "Label", "load_font", "orientation_letters", "scale_bar_pixels"]
+__all__ = ["Annotate", "Label", "load_font", "orientation_letters", "project", "scale_bar_pixels"]
 
 Corner = Literal["top_left", "top_right", "bottom_left", "bottom_right"]
-#: the letters of world RAS +x, +y, +z and their opposites
-AXIS_LETTERS = (("R", "L"), ("A", "P"), ("S", "I"))
-FONT_NAMES = ("DejaVuSans.ttf", "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "LiberationSans-Regular.ttf", "Arial.ttf")
 
 
 class Label(BaseModel):
@@ -28,62 +23,6 @@ class Label(BaseModel):
     text: str = Field(..., min_length=1, max_length=200, description="The label's text.")
     point: Vec3 = Field(..., description="The point it names, world RAS mm.")
     offset: tuple[float, float] = Field((40.0, 30.0), description="Where the text sits from the point: output pixels right and up.")
-
-
-@functools.lru_cache(maxsize=32)
-def load_font(size_px: int):
-    """A FreeType font of ``size_px`` pixels: DejaVu Sans (Debian's fonts-dejavu-core) when
-    installed, else Pillow's own FreeType default (Pillow 10.1 and later)."""
-    from PIL import ImageFont
-
-    for name in FONT_NAMES:
-        try:
-            return ImageFont.truetype(name, size_px)
-        except OSError:
-            continue
-    try:
-        return ImageFont.load_default(size=size_px)
-    except TypeError:   # Pillow before 10.1: only a fixed bitmap font
-        raise DataError("no FreeType font found for annotations: install fonts-dejavu-core or Pillow >= 10.1") from None
-
-
-def _frame(cam) -> tuple[int, int, int, int]:
-    """``(W, H, left, top)``: the full frame's size and where this framebuffer's top-left
-    pixel lies in it (top-down rows, as Pillow draws)."""
-    w, h = cam.frame_size or cam.size
-    ox, oy = cam.tile_origin
-    return int(w), int(h), int(ox), int(h - (oy + cam.size[1]))
-
-
-def project(cam, point) -> tuple[float, float, float]:
-    """A world point as full-frame pixel coordinates ``(x, y)`` from the top left, and its clip w."""
-    clip = cam.view_proj @ np.append(np.asarray(point, float), 1.0)
-    ndc = clip[:2] / clip[3]
-    w, h, left, top = _frame(cam)
-    x = (ndc[0] * 0.5 + 0.5) * cam.size[0] + left
-    y = (0.5 - ndc[1] * 0.5) * cam.size[1] + top
-    return float(x), float(y), float(clip[3])
-
-
-def scale_bar_pixels(cam, mm: float, reference) -> float:
-    """Framebuffer pixels that ``mm`` millimetres span at the depth of ``reference``,
-    across the view (along the screen's x axis)."""
-    right = np.asarray(cam.view, float)[0, :3]
-    right = right / np.linalg.norm(right)
-    x0, y0, _ = project(cam, reference)
-    x1, y1, _ = project(cam, np.asarray(reference, float) + mm * right)
-    return math.hypot(x1 - x0, y1 - y0)
-
-
-def orientation_letters(cam) -> dict[str, str]:
-    """The anatomical letter at each edge of the frame: where world RAS points on screen
-    (the axis nearest each screen direction)."""
-    view = np.asarray(cam.view, float)
-    out = {}
-    for edge, vec in (("right", view[0, :3]), ("left", -view[0, :3]), ("top", view[1, :3]), ("bottom", -view[1, :3])):
-        axis = int(np.argmax(np.abs(vec)))
-        out[edge] = AXIS_LETTERS[axis][0 if vec[axis] > 0 else 1]
-    return out
 
 
 class Annotate(Node):
@@ -109,7 +48,7 @@ class Annotate(Node):
     class Params(NodeParams):
         style: Literal["screen", "print"] = Field("screen", description="print: black on white, each output pixel ink or paper.")
         font_size: float = Field(12.0, gt=2, le=200, description="Text height, output pixels.")
-        title: str = Field("", max_length=300, description="A title at the top of the frame.")
+        title: Optional[str] = Field(None, max_length=300, description="A title at the top of the frame (None: none).")
         scale_bar: float = Field(0.0, ge=0, le=10000, description="Length of the scale bar, mm; 0 = none.")
         scale_reference: Optional[Vec3] = Field(None, description="The point (world mm) at whose depth the bar is true; default: the view's focus.")
         scale_position: Corner = Field("bottom_left", description="The scale bar's corner.")
@@ -214,8 +153,8 @@ class Annotate(Node):
         box_h = step * len(styles)
         x0 = margin if p.legend_position.endswith("left") else fw - margin - box_w
         y0 = margin if p.legend_position.startswith("top") else fh - margin - box_h
-        if p.legend_position.startswith("top") and p.title:
-            y0 += 2.2 * p.font_size * s
+        if p.legend_position.startswith("top"):
+            y0 += (2.2 * p.font_size * s if p.title else 0) + (1.8 * p.font_size * s if p.orientation else 0)
         for i, st in enumerate(styles):
             y = y0 + (i + 0.5) * step
             width = max(1, int(round(st.ink_width * s)))

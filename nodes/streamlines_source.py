@@ -3,6 +3,7 @@ as named bundles."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 from pydantic import Field
@@ -37,8 +38,8 @@ class StreamlinesSource(Node):
     class Params(NodeParams):
         path: str = Field("builtin:bundles/all_bundles.trx", min_length=1, description="A .trk, .tck, .trx or .vtk (poly data lines) file.", json_schema_extra={"format": "path", "file_kinds": "streamlines"})
         more_paths: list[str] = Field(default_factory=list, description="More streamline files, one bundle each (a TRX file: its groups), named by their file names.")
-        labels: str = Field("", description="Bundles from a label per streamline: the name of an integer data-per-streamline field "
-                            "of the file, or a sidecar file (.txt/.csv: one integer or name a line; .npy: integers). Empty: TRX groups or one bundle a file.")
+        labels: Optional[str] = Field(None, min_length=1, description="Bundles from a label per streamline: the name of an integer data-per-streamline field "
+                            "of the file, or a sidecar file (.txt/.csv: one integer or name a line; .npy: integers). None: TRX groups or one bundle a file.")
         label_names: dict[str, str] = Field(default_factory=dict, description="Names of integer labels (\"3\": \"af_l\"); unnamed labels are called label_N.")
 
     def _files(self, ctx) -> list[Path]:
