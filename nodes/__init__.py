@@ -16,6 +16,7 @@ from .ssao import SSAO
 from .stipple import Stipple
 from .streamlines_source import StreamlinesSource
 from .surface_source import SurfaceSource
+from .tissue import TissueClasses
 from .volume_source import VolumeSource
 
 __all__ = [
@@ -35,6 +36,7 @@ __all__ = [
     "PlaneSlice",
     "PlaneGrid",
     "ActivationContours",
+    "TissueClasses",
     "StreamlineSelect",
     "Annotate",
 ]
