@@ -107,14 +107,41 @@ def _cmd_render(args) -> int:
                          f"(use {', '.join(known[:-1])} or {known[-1]})")
     if is_vector_path(args.output_file) and args.stereo not in (None, "none"):
         raise ParamError(f"{args.output_file!r}: vector output does not support --stereo {args.stereo} (render it as .png or .tif)")
+    if args.plotter and suffix != ".svg":
+        raise ParamError(f"{str(args.output_file)!r}: --plotter writes an .svg file")
+    views = None
+    if args.views is not None:
+        from .montage import parse_views
+
+        views = parse_views(args.views)
+    if (views or args.transparent) and is_vector_path(args.output_file):
+        raise ParamError(f"{args.output_file!r}: --views and --transparent write .png or .tif images")
+    if args.transparent and args.bits == 1:
+        raise ParamError("--transparent --bits 1: a 1-bit TIFF has no alpha (use --bits 8)")
     check_writable(Path(args.output_file))
     graph = _load(args.graph, args.set)
     request = _request(graph, args)  # size errors before any GPU work
+    if views is None and graph.settings.views and not is_vector_path(args.output_file):
+        from .montage import parse_views
+
+        views = parse_views(graph.settings.views)
     graph.check()
     from .executor import Executor
     from .output import render_to_file
 
-    image = render_to_file(Executor(graph), request, args.output_file, args.output_port or graph.output, bits=args.bits)
+    if views or args.transparent:
+        from .imageio import write_image
+        from .montage import render_montage, transparent
+        from .output import render_frame
+
+        executor, port = Executor(graph), args.output_port or graph.output
+        image = render_montage(executor, request, views, port, letters=not args.no_panel_letters) if views else render_frame(executor, request, port)
+        if args.transparent:
+            image = transparent(image)
+        write_image(args.output_file, image, dpi=request.dpi, bits=args.bits)
+    else:
+        image = render_to_file(Executor(graph), request, args.output_file, args.output_port or graph.output, bits=args.bits,
+                               plotter=args.plotter)
     if not args.quiet:
         h, w = image.shape[:2]
         print(f"wrote {args.output_file} ({w}x{h})")
@@ -335,10 +362,17 @@ def _parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("render", help="render a graph to PNG or TIFF")
     r.add_argument("graph", help=_GRAPH_HELP)
-    r.add_argument("-o", dest="output_file", metavar="OUT", required=True, help="output image (.png, .tif, .tiff)")
+    r.add_argument("-o", dest="output_file", metavar="OUT", required=True, help="output image (.png, .tif, .tiff) or vector line art (.svg, .pdf)")
     r.add_argument("--output", dest="output_port", metavar="NODE.PORT", help="write this node output instead of the figure")
     r.add_argument("--bits", type=int, choices=[1, 8], help="TIFF: 1 (Group 4 line art) or 8 bits; default 1 for pure black and white")
     r.add_argument("-q", "--quiet", action="store_true")
+    r.add_argument("--plotter", action="store_true", help="SVG for a pen plotter: visible ink only, one layer per pen, "
+                   "lines merged and ordered to cut pen-up travel (needs inkgraph[plotter])")
+    r.add_argument("--views", metavar="V1,V2,...", help="a montage of these views side by side with panel letters: lateral, "
+                   "lateral_left, lateral_right, medial, medial_left, medial_right, anterior, posterior, superior, inferior, "
+                   "current; left_eye,right_eye is a side-by-side stereo pair")
+    r.add_argument("--no-panel-letters", action="store_true", help="a montage without (a), (b), ...")
+    r.add_argument("--transparent", action="store_true", help="paper becomes transparent (PNG/TIFF alpha; ink keeps its coverage)")
     frame_opts(r)
     r.set_defaults(func=_cmd_render)
 

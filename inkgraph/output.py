@@ -58,10 +58,11 @@ def render_frame(executor: "Executor", request: FrameRequest, output: str | None
 
 
 def render_to_file(executor: "Executor", request: FrameRequest, path: str | Path, output: str | None = None,
-                   bits: int | None = None) -> np.ndarray:
+                   bits: int | None = None, plotter: bool = False) -> np.ndarray:
     """`render_frame`, written atomically to ``path`` (PNG or TIFF) at the request's dpi;
     returns the image.  An SVG or PDF ``path`` gets the frame's marks as vector line art
-    (`inkgraph.vector`), and the raster image that decided their visibility is returned."""
+    (`inkgraph.vector`), and the raster image that decided their visibility is returned;
+    ``plotter``: an SVG of the visible ink alone, pen by pen, ordered for a pen plotter."""
     from .imageio import write_image
     from .vector import check_vector_request, collect_strokes, is_vector_path, write_vector
 
@@ -69,7 +70,7 @@ def render_to_file(executor: "Executor", request: FrameRequest, path: str | Path
         # one untiled frame: its buffers decide what of each mark is visible
         check_vector_request(executor, request)
         image = render_frame(executor, dataclasses.replace(request, max_tile=None), output)
-        write_vector(path, collect_strokes(executor, request, output))
+        write_vector(path, collect_strokes(executor, request, output), plotter=plotter)
         return image
     image = render_frame(executor, request, output)
     write_image(path, image, dpi=request.dpi, bits=bits)

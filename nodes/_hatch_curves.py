@@ -8,10 +8,11 @@ marching squares on the visible surface (``skimage.measure.find_contours``), the
 the planes' intersection curves with the surface meshes, already cut where a surface
 is hidden, clipped or outside the frame.  They are cut further where the raster draws
 nothing: off the selected objects, where the ambient occlusion puts the layer out
-(``lit - k * step``), on the half-spacing family's cells that are not yet drawn
-(octave zoom), and where a halo thins the line below half its width (the issue's
-"shortened strokes").  Lines keep the constant width; the raster's widening in very
-dark regions (``dark``) is not drawn.
+(``lit - k * step``, with HatchLayer's hysteresis and minimum stroke length), on
+the half-spacing family's lines where they are not yet grown in (octave zoom), and
+where a halo thins the line below half its width (the issue's "shortened strokes").
+Lines have the constant width, except in very dark regions (``dark``), where the
+raster widens them until they merge: there the width steps up by `WIDEN_STEP`.
 """
 from __future__ import annotations
 
@@ -22,6 +23,8 @@ from inkgraph.values import StrokeGroup
 __all__ = ["hatch_curves", "ink_hash", "sample_bilinear"]
 
 SURFACES = ("planes", "folded", "cylinders", "spheres")
+WIDEN_STEP = 0.5   # the dark widening's steps, in line widths
+JUMP = 0.9         # spacings between neighbour pixels beyond which no line is contoured across
 
 
 def ink_hash(p: np.ndarray) -> np.ndarray:
@@ -86,6 +89,45 @@ def _distance(pos: np.ndarray, n: np.ndarray, p, center: np.ndarray, spacing: fl
     return d + p.offset
 
 
+def _growth(blend: float):
+    """HatchLayer's growth of the half-spacing family for a drawn fraction ``blend``, or
+    None where the module draws it by the older rule (a hash per world cell)."""
+    from . import hatch
+
+    fn = getattr(hatch, "growth_for_fraction", None)
+    if fn is None or not hasattr(hatch, "GROW_EPS"):
+        return None
+    return -1.0 if blend < 0 else float(fn(blend))
+
+
+def _half_family_drawn(world: np.ndarray, lvl: np.ndarray, k: int, n: np.ndarray, spacing: float, blend: float, growth) -> np.ndarray:
+    """Whether the raster draws the odd (half-spacing) planes' lines at these points (hatch.glsl, OCTAVES)."""
+    if growth is None:   # a fraction ``blend`` of the world cells 8 d wide
+        cell = np.floor(world / np.float32(8.0 * spacing)).astype(np.float32)
+        cell += np.stack([np.full(len(cell), 7.0 * k), lvl, np.zeros(len(cell))], axis=1).astype(np.float32)
+        return ink_hash(cell) < blend
+    from . import hatch
+
+    # new line m has rank bitreverse(m) / 256 and is drawn along a fraction `grown` of
+    # each GROW_PERIOD spacings of world length, from its own phase
+    m = np.floor(lvl * 0.5).astype(np.int64)
+    low = (m & 0xFF).astype(np.uint32)
+    rev = np.zeros_like(low)
+    for bit in range(8):
+        rev |= ((low >> bit) & 1) << (7 - bit)
+    rank = rev.astype(np.float64) / 256.0
+    eps = hatch.GROW_EPS
+    grown = np.clip((growth - rank * (1.0 - eps)) / eps, 0.0, 1.0)
+    e = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.6 else np.array([0.0, 1.0, 0.0])
+    along = np.cross(n.astype(np.float64), e)
+    along /= np.linalg.norm(along)
+    u_grow = hatch.GROW_PERIOD * spacing
+    phase = ink_hash(np.stack([np.full(len(m), 7.0 * k + 0.5), m.astype(np.float64), np.full(len(m), 3.0)], axis=1))
+    t = world.astype(np.float64) @ along / u_grow + phase
+    t = t - np.floor(t)
+    return (grown >= 1.0) | (t < grown)
+
+
 def _at(field: np.ndarray, rc: np.ndarray) -> np.ndarray:
     """Bilinear samples of an ``(H, W[, C])`` array at ``(N, 2)`` (row, col) positions."""
     h, w = field.shape[:2]
@@ -98,14 +140,6 @@ def _at(field: np.ndarray, rc: np.ndarray) -> np.ndarray:
         fr, fc = fr[:, None], fc[:, None]
     return ((field[r0, c0] * (1 - fc) + field[r0, c1] * fc) * (1 - fr)
             + (field[r1, c0] * (1 - fc) + field[r1, c1] * fc) * fr)
-
-
-def _runs(rc: np.ndarray, keep: np.ndarray) -> list[np.ndarray]:
-    """The pieces of a polyline where ``keep`` holds, each of two points or more."""
-    if keep.all():
-        return [rc]
-    idx = np.flatnonzero(np.diff(np.concatenate([[0], keep.astype(np.int8), [0]])))
-    return [rc[a:b] for a, b in zip(idx[::2], idx[1::2]) if b - a >= 2]
 
 
 def hatch_curves(params, camera, position: np.ndarray, ao: np.ndarray | None = None, halo: np.ndarray | None = None,
@@ -151,48 +185,82 @@ def hatch_curves(params, camera, position: np.ndarray, ao: np.ndarray | None = N
     valid &= same
     ao_f = sample_bilinear(ao, size) if ao is not None else None
     if halo is not None:
-        thin = 1.0 - p.halo_thin * sample_bilinear(halo, size)
-        fade = 1.0 - p.halo_fade * sample_bilinear(halo, size)
+        h = sample_bilinear(halo, size)
+        thin = 1.0 - p.halo_thin * h
+        fade = 1.0 - p.halo_fade * h
         valid &= (thin >= 0.5) & (fade > 0.0)   # thinned below half its width: the stroke stops
     spacing, blend = spacing_mm
     octaves = p.zoom_adapt == "octaves"
     unit = 0.5 * spacing if octaves else spacing
     center = np.asarray(camera.center, np.float32)
     r = p.width * camera.pixel_scale
-    lines: list[np.ndarray] = []
+    # HatchLayer's stroke pass: a line keeps going through the occlusion band around its
+    # layer's threshold when it is surely selected somewhere along it; short ones go
+    min_length = getattr(p, "min_length", 0.0)
+    hysteresis = getattr(p, "hysteresis", 0.0)
+    strokes = min_length > 0 or (ao_f is not None and hysteresis > 0)
+    hyst = hysteresis if (ao_f is not None and strokes) else 0.0
+    min_px = min_length * r
+    growth = _growth(blend)
+    lines: dict[int, list[np.ndarray]] = {}
     for k, d in enumerate(p.directions):
         n = (np.asarray(d, np.float64) / np.linalg.norm(d)).astype(np.float32)
         mask = valid.copy()
+        threshold = p.lit - k * p.step
         if ao_f is not None:
-            mask &= ao_f < p.lit - k * p.step
+            mask &= ao_f < threshold + hyst
         if not mask.any():
             continue
         level = (_distance(pos, n, p, center, spacing) / unit).astype(np.float64)
         level = np.where(mask, level, 0.0)
-        # a jump of more than half a spacing between neighbours is a fold or an occlusion
-        # edge on the same object: no line may be contoured across it
+        # a jump of about a spacing between neighbours is a fold or an occlusion edge on the
+        # same object (or a surface so steep that one pixel spans a line's period): no line
+        # may be contoured across it
         jump = np.zeros((H, W), bool)
-        jump[:, :-1] |= np.abs(level[:, 1:] - level[:, :-1]) > 0.5
-        jump[:-1, :] |= np.abs(level[1:, :] - level[:-1, :]) > 0.5
+        jump[:, :-1] |= np.abs(level[:, 1:] - level[:, :-1]) > JUMP
+        jump[:-1, :] |= np.abs(level[1:, :] - level[:-1, :]) > JUMP
         mask &= ~jump
         gr, gc = np.gradient(level)
         wave = np.sin(np.pi * level)   # zero exactly where a plane of the family passes
-        for rc in find_contours(wave, 0.0, mask=mask):
-            if len(rc) < 2:
-                continue
-            lvl = np.rint(_at(level, rc))
-            keep = np.ones(len(rc), bool)
-            if octaves:
-                odd = np.mod(lvl, 2.0) != 0.0
-                if odd.any():
-                    world = _at(pos, rc)
-                    cell = np.floor(world / np.float32(8.0 * spacing)).astype(np.float32)
-                    cell = cell + np.stack([np.full(len(rc), 7.0 * k), lvl, np.zeros(len(rc))], axis=1).astype(np.float32)
-                    keep &= ~odd | (ink_hash(cell) < blend)
-            # the raster inks the band just above the plane, r pixels across: draw its middle
-            g = np.stack([_at(gr, rc), _at(gc, rc)], axis=1)
-            norm = np.linalg.norm(g, axis=1, keepdims=True)
-            rc = rc + np.where(norm > 1e-9, g / np.maximum(norm, 1e-9), 0.0) * (0.5 * r)
-            for piece in _runs(rc, keep):
-                lines.append(np.stack([piece[:, 1] + 0.5, piece[:, 0] + 0.5], axis=1))
-    return [StrokeGroup.from_polylines("hatch", "lines", lines, r, paint="ink")] if lines else []
+        contours = [c for c in find_contours(wave, 0.0, mask=mask) if len(c) >= 2]
+        if not contours:
+            continue
+        # every contour's points at once: the per-point tests are array operations
+        rc = np.concatenate(contours)
+        which = np.repeat(np.arange(len(contours)), [len(c) for c in contours])
+        lvl = np.rint(_at(level, rc))
+        keep = np.ones(len(rc), bool)
+        if octaves:
+            odd = np.mod(lvl, 2.0) != 0.0
+            if odd.any():
+                keep[odd] = _half_family_drawn(_at(pos, rc[odd]), lvl[odd], k, n, spacing, blend, growth)
+        # the raster inks the band just above the plane, r pixels across: draw its middle
+        g = np.stack([_at(gr, rc), _at(gc, rc)], axis=1)
+        norm = np.linalg.norm(g, axis=1, keepdims=True)
+        rc = rc + np.where(norm > 1e-9, g / np.maximum(norm, 1e-9), 0.0) * (0.5 * r)
+        # runs of kept points within one contour, two points or more
+        # very dark regions: the raster widens the lines (1 + dark_gain t^2) until they
+        # merge; here in steps of WIDEN_STEP of the width, one group per step
+        if ao_f is not None and p.dark > 0:
+            t = np.clip((p.dark - _at(ao_f, rc)) / p.dark, 0.0, 1.0)
+            wclass = np.rint((p.dark_gain * t * t) / WIDEN_STEP).astype(np.int64)
+        else:
+            wclass = np.zeros(len(rc), np.int64)
+        edge = np.ones(len(rc), bool)
+        edge[1:] = (which[1:] != which[:-1]) | (keep[1:] != keep[:-1]) | (wclass[1:] != wclass[:-1])
+        starts = np.flatnonzero(edge)
+        ends = np.append(starts[1:], len(rc))
+        good = keep[starts] & (ends - starts >= 2)
+        if hyst > 0:
+            sure = _at(ao_f, rc) < threshold - hyst
+            good &= np.add.reduceat(sure.astype(np.int64), starts) > 0
+        if min_px > 0:
+            lo_r, hi_r = np.minimum.reduceat(rc[:, 0], starts), np.maximum.reduceat(rc[:, 0], starts)
+            lo_c, hi_c = np.minimum.reduceat(rc[:, 1], starts), np.maximum.reduceat(rc[:, 1], starts)
+            good &= np.hypot(hi_r - lo_r, hi_c - lo_c) >= min_px
+        for a, b in zip(starts[good].tolist(), ends[good].tolist()):
+            # a piece of a wider class starts where the narrower one ends: join them
+            a0 = a - 1 if a > 0 and which[a - 1] == which[a] and keep[a - 1] else a
+            lines.setdefault(int(wclass[a]), []).append(np.stack([rc[a0:b, 1] + 0.5, rc[a0:b, 0] + 0.5], axis=1))
+    return [StrokeGroup.from_polylines("hatch", "lines", lines[c], r * (1.0 + c * WIDEN_STEP), paint="ink")
+            for c in sorted(lines)]

@@ -127,3 +127,29 @@ def test_bad_vector_requests_are_one_error_line_and_no_file(capsys, write_graph,
     _check_error(capsys, ["render", g, "-o", tmp_path / "fig.svg", "--stereo", "anaglyph"],
                  "vector output does not support --stereo anaglyph", tmp_path / "fig.svg")
     _check_error(capsys, ["render", g, "-o", tmp_path / "missing" / "fig.pdf"], "fig.pdf", tmp_path / "missing" / "fig.pdf")
+    _check_error(capsys, ["render", g, "-o", tmp_path / "fig.pdf", "--plotter"], "--plotter writes an .svg file", tmp_path / "fig.pdf")
+
+
+def test_plotter_svg_holds_only_visible_ink_pen_by_pen(tmp_path):
+    pytest.importorskip("vpype")
+    from inkgraph.vector.plotter import plotter_document
+
+    hatch = StrokeGroup.from_polylines("hatch", "lines", [np.array([[10.0, 50.0], [190.0, 50.0]]),
+                                                           np.array([[190.0, 60.0], [10.0, 60.0]])], 1.0, color=(0.55,) * 3)
+    vertical = [np.array([[100.0, 10.0], [100.0, 90.0]])]
+    halo = StrokeGroup.from_polylines("fibers", "lines", vertical, 10.0, paint="paper", color=(1.0, 1.0, 1.0))
+    core = StrokeGroup.from_polylines("fibers", "lines", vertical, 2.0, paint="fiber_ink", color=(0.0, 0.0, 0.0))
+    dots = StrokeGroup("stipple", "dots", np.array([[20.0, 20.0], [100.0, 50.0]]), [0], 3.0, color=(0.0, 0.0, 0.0))
+    strokes = StrokesData((200, 100), [hatch, dots, halo, core], dpi=96)
+    doc, travel = plotter_document(strokes)
+    assert len(doc.layers) == 2                       # the gray pen and the black pen
+    gray = [np.c_[l.real, l.imag] for l in doc.layers[1]]
+    # the halo cut both hatch lines where the fiber crosses them: four pieces, none within 5 px of x = 100
+    assert len(gray) == 4 and all(np.abs(g[:, 0] - 100).min() >= 4.5 for g in gray)
+    black = [np.c_[l.real, l.imag] for l in doc.layers[2]]
+    # the fiber's core and one stipple circle (the other dot lies under the halo)
+    assert len(black) == 2 and travel["pen_up_after_px"] <= travel["pen_up_before_px"]
+    path = tmp_path / "p.svg"
+    write_vector(path, strokes, plotter=True)
+    text = path.read_text()
+    assert "<image" not in text and 'inkscape:label="pen 1 (#8c8c8c)"' in text

@@ -55,15 +55,25 @@ def simplified(strokes: StrokesData, tolerance: float = SIMPLIFY_PX) -> StrokesD
     return dataclasses.replace(strokes, groups=groups)
 
 
-def write_vector(path: str | Path, strokes: StrokesData) -> None:
+def write_vector(path: str | Path, strokes: StrokesData, plotter: bool = False) -> dict | None:
     """Write ``strokes`` to ``path`` with the writer of its suffix, simplified within `SIMPLIFY_PX`.
+
+    ``plotter``: an SVG of the visible ink alone for a pen plotter (`inkgraph.vector.plotter`);
+    returns its pen-up travel before and after ordering.
 
     Raises
     ------
     ParamError
-        For a suffix without a vector writer.
+        For a suffix without a vector writer, or ``plotter`` with another suffix than .svg.
     """
     suffix = Path(path).suffix.lower()
     if suffix not in VECTOR_WRITERS:
         raise ParamError(f"{str(path)!r}: unsupported vector extension {suffix or '(none)'!r} (use .svg or .pdf)")
+    if plotter:
+        if suffix != ".svg":
+            raise ParamError(f"{str(path)!r}: plotter output is an .svg file")
+        from .plotter import write_plotter_svg
+
+        return write_plotter_svg(path, simplified(strokes))
     VECTOR_WRITERS[suffix](path, simplified(strokes))
+    return None
