@@ -330,3 +330,24 @@ def test_a_turntable_anchors_the_stipples_on_their_planes():
     g.nodes["stipple"].params["anchoring"] = "screen"          # the graph's own choice stays
     assert turntable_sets(g) == []
     assert turntable_sets(load_graph(str(presets_root() / "hatched_brain.json"))) == []
+
+
+def test_plane_anchored_dots_of_both_eyes_lie_on_the_plane():
+    """Stereo: each dot of the left eye's image is the same point of the plane in the
+    right eye's (so the dots are seen on the plane, in depth); with screen anchoring
+    both eyes share one screen-parallel pattern that the plane's tilt does not follow."""
+    from inkgraph.camera import make_camera
+    from inkgraph.nodes.stipple import project
+    from inkgraph.view import View
+
+    point, normal = (np.asarray(x, float) for x in planes().planes[0])
+    view = View(zoom=1.5, azimuth=35, elevation=10)
+    left, right = (make_camera(view, BOUNDS, (200, 200), eye=e) for e in (-1, 1))
+    share = {}
+    for anchoring in ("plane", "screen"):
+        pl = stipple_points(left, planes(), 0.2, 2.0, 1, anchoring=anchoring)[0]
+        pr = stipple_points(right, planes(), 0.2, 2.0, 1, anchoring=anchoring)[0]
+        carried, _ = project(right, _on_plane(left, pl, point, normal))
+        inside = np.all((carried > 2) & (carried < 198), axis=1)
+        share[anchoring] = (cKDTree(pr).query(carried[inside])[0] <= 1.0).mean()
+    assert share["plane"] >= 0.95 and share["screen"] < 0.8, share
