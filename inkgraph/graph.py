@@ -47,6 +47,7 @@ class RenderSettings(BaseModel):
     eye_separation: float = Field(0.0, ge=0, le=1000, description="Stereo: distance between the eyes, mm; 0 = 1/30 of the viewing distance.")
     threshold: Optional[float] = Field(None, gt=0, lt=1, description="Print line art: after supersampling, pixels darker than this gray level become black, the rest white.")
     max_tile: Optional[int] = Field(None, ge=64, le=65536, description="Render in tiles of at most this many framebuffer pixels a side (default: the GPU's limit).")
+    views: Optional[str] = Field(None, min_length=1, max_length=400, description="A montage: these named views side by side with panel letters (as `inkgraph render --views`), e.g. \"lateral,posterior,superior\"; the size is each panel's.")
 
 
 @dataclass
