@@ -17,6 +17,7 @@ from .stipple import Stipple
 from .streamlines_source import StreamlinesSource
 from .surface_source import SurfaceSource
 from .tissue import TissueClasses
+from .track_density import TrackDensity
 from .volume_source import VolumeSource
 
 __all__ = [
@@ -37,6 +38,7 @@ __all__ = [
     "PlaneGrid",
     "ActivationContours",
     "TissueClasses",
+    "TrackDensity",
     "StreamlineSelect",
     "Annotate",
 ]

@@ -1,0 +1,88 @@
+"""TrackDensity (paper §5, the experts' probabilistic tractography): exact counts on
+straight streamlines, each streamline once a voxel, no gaps between coarse points, a
+reference grid in any voxel order, the fraction scale, and the preset."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from inkgraph import testing
+from inkgraph.errors import DataError
+from inkgraph.nodes import TrackDensity
+from inkgraph.nodes.track_density import track_density
+from inkgraph.ports import VolumeData
+
+
+def grid(n=20, voxel=2.0):
+    aff = np.diag([voxel, voxel, voxel, 1.0])
+    aff[:3, 3] = -voxel * (n - 1) / 2
+    return aff, (n, n, n)
+
+
+def test_counts_each_streamline_once_in_each_voxel_it_crosses():
+    aff, shape = grid()
+    along = lambda y, z, k: np.column_stack([np.linspace(-15, 15, k), np.full(k, y), np.full(k, z)])
+    # two along one row (one of them with 300 points, many per voxel), one along another
+    sl = testing.make_streamlines([along(1.0, 1.0, 300), along(1.2, 0.8, 7), along(-9.0, 1.0, 7)])
+    d = track_density(sl, aff, shape)
+    j = lambda y: int(round((y - aff[1, 3]) / 2.0))
+    row = d[:, j(1.0), j(1.0)]
+    inner = slice(int(round((-14 - aff[0, 3]) / 2)), int(round((14 - aff[0, 3]) / 2)) + 1)
+    assert (row[inner] == 2).all()                         # both, once each, no gap at 7 points
+    assert (d[:, j(-9.0), j(1.0)][inner] == 1).all()
+    assert d.sum() == row.sum() + d[:, j(-9.0), j(1.0)].sum()   # nothing elsewhere
+
+
+def test_a_two_point_streamline_marks_every_voxel_between():
+    aff, shape = grid()
+    diagonal = np.array([[-15.0, -15.0, -15.0], [15.0, 15.0, 15.0]])
+    d = track_density(testing.make_streamlines([diagonal]), aff, shape)
+    idx = np.argwhere(d > 0)
+    assert len(idx) >= 16 and d.max() == 1
+    # a 6-connected-or-better path: consecutive voxels along the diagonal touch
+    order = idx[np.argsort(idx.sum(1))]
+    assert np.abs(np.diff(order, axis=0)).max() <= 1
+
+
+@pytest.mark.parametrize("flip", [[], [0], [0, 1]])
+def test_a_reference_grid_in_any_voxel_order_gives_the_same_world_density(flip):
+    aff, shape = grid(16, 2.5)
+    ref_aff = aff.copy()
+    for ax in flip:
+        ref_aff[:3, 3] += ref_aff[:3, ax] * (shape[ax] - 1)
+        ref_aff[:3, ax] *= -1
+    rng = np.random.default_rng(3)
+    lines = [np.cumsum(rng.normal(0, 2.0, (30, 3)), 0) * 0.5 for _ in range(20)]
+    sl = testing.make_streamlines(lines)
+    ras = TrackDensity({"smooth": 0.0, "scale": "fraction"}).run(None, streamlines=sl, reference=VolumeData(np.zeros(shape, np.float32), aff))["volume"]
+    other = TrackDensity({"smooth": 0.0, "scale": "fraction"}).run(None, streamlines=sl, reference=VolumeData(np.zeros(shape, np.float32), ref_aff))["volume"]
+    assert np.allclose(other.affine, ref_aff)
+    assert np.array_equal(np.flip(other.array, flip) if flip else other.array, ras.array)
+    assert 0 < ras.array.max() <= 1 and np.isclose(ras.array.max() * 20, np.round(ras.array.max() * 20))
+
+
+def test_own_grid_holds_the_streamlines_with_a_margin_and_max_scale():
+    sl = testing.make_streamlines([np.array([[0.0, 0, 0], [30.0, 10, 5]])])
+    out = TrackDensity({"voxel_size": 2.0, "margin": 6.0, "smooth": 1.0}).run(None, streamlines=sl)["volume"]
+    lo = out.affine[:3, 3]
+    assert np.allclose(lo, [-6, -6, -6]) and np.allclose(np.diag(out.affine)[:3], 2.0)
+    assert np.isclose(out.array.max(), 1.0)
+    with pytest.raises(DataError, match="no streamlines to count"):
+        TrackDensity().run(None, streamlines=testing.make_streamlines([]))
+
+
+def test_the_preset_draws_density_dots_on_the_planes_and_the_envelope(gl):
+    import inkgraph
+    from inkgraph.resources import presets_root
+
+    g = inkgraph.load(presets_root() / "fig_experts_probabilistic.json")
+    size = (240, 228)
+    img = np.asarray(g.render(size=size, ssaa=1))[..., 0]
+    dots = np.asarray(g.render(size=size, ssaa=1, output="onplanes.ink"))[..., 0]
+    outer = np.asarray(g.render(size=size, ssaa=1, output="outer_hatch.ink"))[..., 0]
+    # an ink output is shown as ink on paper: dark where there is ink
+    assert (dots < 128).sum() > 40 and (outer < 128).sum() > 200
+    g.nodes["outer"].params["threshold"] = 0.8            # the envelopes shrunk to the densest voxels
+    g.nodes["inner"].params["threshold"] = 0.85
+    shrunk = np.asarray(g.render(size=size, ssaa=1))[..., 0]
+    assert (img < 128).sum() > (shrunk < 128).sum() + 200  # the envelopes' hatching is in the figure
