@@ -29,6 +29,8 @@ PAPER = {
     "fig12_brain_skull": "Fig. 12: cross-hatched brain, parallel-hatched skull",
     "fig13_anaglyph": "Fig. 13: anaglyph of Fig. 1",
     "fig14_tumour": "Fig. 14: fibers wrapping a tumour",
+    "fig_bundles": "§6 (colour and styles for tracts would be straightforward); named bundles, emphasis, legend, scale bar and orientation letters",
+    "fig_montage": "a multi-view figure for print: three views with panel letters",
     "surface_context": "Fig. 10(a)'s style with a surface file from another tool as the context",
 }
 
