@@ -97,7 +97,9 @@ class Annotate(Node):
         font = load_font(max(4, int(round(p.font_size * s))))
         margin = 8.0 * s
         halo = max(1, int(round(1.5 * s)))
-        T = lambda x, y: (x - left, y - top)         # full frame -> this framebuffer
+        # full frame -> this framebuffer, rounded in the full frame so that every tile of
+        # a tiled render places each mark on the same pixels
+        T = lambda x, y: (int(round(x)) - left, int(round(y)) - top)
 
         def text(xy, t, anchor, f=font):
             draw.text(T(*xy), t, font=f, fill=rgb(ink), anchor=anchor, stroke_width=halo, stroke_fill=rgb(paper))

@@ -128,3 +128,37 @@ def test_print_style_is_black_on_white_per_output_pixel(gl):
     assert set(np.unique(img[..., :3])) == {0, 255}
     assert (img[..., 0] == 0).sum() > 100
     assert np.array_equal(img[..., 0], img[..., 1])                      # no red: print ignores the ink colour
+
+
+def test_a_tiled_render_annotates_like_the_whole_frame(gl):
+    import dataclasses
+
+    from inkgraph.executor import Executor, FrameRequest
+    from inkgraph.graphfile import graph_from_dict
+    from inkgraph.output import render_frame
+
+    g = graph_from_dict({
+        "format_version": 1, "title": "t",
+        "nodes": [
+            {"id": "tracts", "type": "StreamlinesSource", "params": {}},
+            {"id": "fibers", "type": "FiberRender", "params": {"bundles": {"cst_r": {"emphasis": "context"}}}},
+            {"id": "composite", "type": "Composite", "params": {"style": "screen"}},
+            {"id": "annotate", "type": "Annotate", "params": {
+                "title": "AF", "scale_bar": 10, "legend": True, "orientation": True, "font_size": 9,
+                "labels": [{"text": "here", "point": [0, 0, 0]}, {"text": "there", "point": [-20, 10, 20], "offset": [-30, -20]}]}},
+        ],
+        "links": [
+            {"from": "tracts.streamlines", "to": "fibers.streamlines"},
+            {"from": "fibers.fibers", "to": "composite.fibers"},
+            {"from": "composite.image", "to": "annotate.image"},
+            {"from": "fibers.fibers", "to": "annotate.fibers"},
+        ],
+        "output": "annotate.image", "settings": {"size": [300, 260], "ssaa": 2},
+    })
+    req = FrameRequest.make(g)
+    ex = Executor(g)
+    whole = render_frame(ex, req)
+    tiled = render_frame(ex, dataclasses.replace(req, max_tile=128))   # 5 x 5 tiles of the 600 x 520 frame
+    ex.release()
+    assert (whole[..., 0] < 128).sum() > 500
+    assert np.array_equal(whole, tiled)
