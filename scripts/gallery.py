@@ -31,6 +31,12 @@ PAPER = {
     "fig14_tumour": "Fig. 14: fibers wrapping a tumour",
     "fig_bundles": "§6 (colour and styles for tracts would be straightforward); named bundles, emphasis, legend, scale bar and orientation letters",
     "fig_montage": "a multi-view figure for print: three views with panel letters",
+    "fig_experts_mri": "§5: \"the ability to superimpose the MRI data slices on the cutting planes for comparison\" (screen)",
+    "fig_experts_mri_print": "§5: \"the ability to superimpose the MRI data slices on the cutting planes for comparison\" (print)",
+    "fig_experts_grid": "§5: \"... or a grid for measurements\"",
+    "fig_experts_activation": "§5: \"the possibility to explore additional data such as ... brain activation data\"",
+    "fig_experts_probabilistic": "§5: \"the possibility to explore additional data such as probabilistic tractography data\"",
+    "fig_from_t1": "§4.3: \"the necessity of specially prepared datasets\" (Fig. 1 from a T1 and a tractogram alone)",
     "surface_context": "Fig. 10(a)'s style with a surface file from another tool as the context",
 }
 
