@@ -99,3 +99,18 @@ def test_the_figure_from_the_t1_alone_stipples_like_the_one_from_the_bundled_map
     ink = lambda g: (np.asarray(g.render(size=size, ssaa=1, output="stipple.ink"))[..., 0] / 255.0).sum()
     a, b = ink(derived), ink(bundled)
     assert b > 100 and abs(a - b) <= 0.2 * b, (a, b)
+
+
+@pytest.mark.parametrize("flips", [[0], [0, 1]])
+def test_las_and_lps_copies_give_the_same_classes(flips):
+    t1, _ = phantom(noise=8.0)
+    aff = np.eye(4)
+    aff[:3, 3] = -23.5
+    ras = TissueClasses().run(None, t1=VolumeData(t1, aff, "ras"))["gm"].array
+    flipped_aff = aff.copy()
+    for ax in flips:
+        flipped_aff[:3, 3] += flipped_aff[:3, ax] * (t1.shape[ax] - 1)
+        flipped_aff[:3, ax] *= -1
+    other = TissueClasses().run(None, t1=VolumeData(np.flip(t1, flips).copy(), flipped_aff, "flipped"))["gm"]
+    assert np.allclose(np.flip(other.array, flips), ras, atol=1e-5)
+    assert np.allclose(other.affine, flipped_aff)
