@@ -72,7 +72,7 @@ class FiberRender(Node):
     outputs = {
         "fibers": Output("Texture", "RGBA8: r = ink (line core), g = covered (core or halo), b = the ink's gray (0 = black)."),
         "depth": Output("Texture", "R32F: eye depth of the visible line, mm (0 where none)."),
-        "color": Output("Texture", "RGBA8: the core's colour by local orientation (rgb), a = 1 where a bundle is coloured so; link to Composite.fiber_color."),
+        "color": Output("Texture", "RGBA8: the core's colour by local orientation (rgb), a = 1 where a bundle is coloured so (one transparent pixel when none is); link to Composite.fiber_color."),
     }
 
     class Params(NodeParams):
@@ -161,11 +161,18 @@ class FiberRender(Node):
         styles = self.styles(streamlines.names)
         color = ctx.texture(size, 4, "f1")
         depth_out = ctx.texture(size, 1, "f4")
-        orient = ctx.texture(size, 4, "f1")
+        # a third target only when some bundle is coloured by orientation (it costs every
+        # fragment a write); else the colour output is one transparent pixel
+        oriented = any(st.color == "orientation" for st in styles)
+        orient = ctx.texture(size if oriented else (1, 1), 4, "f1")
+        if not oriented:
+            with ctx.target([orient], clear=(0.0, 0.0, 0.0, 0.0)):
+                pass
         table = self.style_table(styles, cam)
         shared = bool(len(table)) and bool(np.all(table[:, 1:3] == table[0, 1:3]))
-        prog = ctx.program("fiber", {"SHARED_STYLE": shared})
-        with ctx.scratch(size, depth=True) as zbuf, ctx.target([color, depth_out, orient], zbuf, clear=(0.0, 0.0, 0.0, 0.0)):
+        prog = ctx.program("fiber", {"SHARED_STYLE": shared, "ORIENTATION": oriented})
+        targets = [color, depth_out, orient] if oriented else [color, depth_out]
+        with ctx.scratch(size, depth=True) as zbuf, ctx.target(targets, zbuf, clear=(0.0, 0.0, 0.0, 0.0)):
             if streamlines.n_segments:
                 p = self.params
                 ctx.gpu.set_uniforms(
@@ -190,7 +197,7 @@ class FiberRender(Node):
         # the strips reach about half a width past their lines (a whole width of slack)
         region = self.screen_region(cam, streamlines)
         return {"fibers": TextureData(color, cam, region=region, styles=tuple(styles)), "depth": TextureData(depth_out, cam, region=region),
-                "color": TextureData(orient, cam, region=region)}
+                "color": TextureData(orient, cam, region=region if oriented else (0, 0, 0, 0))}
 
     def screen_region(self, cam, streamlines):
         """The pixels this frame's strips can cover: the streamlines' box on screen, widened."""

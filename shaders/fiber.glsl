@@ -9,6 +9,10 @@
 // one pass into one depth buffer, so the halos work between bundles as within one.
 #include "lib/camera.glsl"
 
+#ifndef ORIENTATION
+#define ORIENTATION 0   // some bundle is coloured by orientation: a third target takes its colour
+#endif
+
 // a bundle's style: 8 floats (see FiberRender.style_table)
 #define ST_WIDTH 0      // full strip width, framebuffer px
 #define ST_CORE 1       // fraction of the width that is ink
@@ -31,7 +35,9 @@ out float v_side;
 out float v_eye_depth;
 out float v_arc;
 flat out vec4 v_style;        // core, halo depth, gray, pattern
+#if ORIENTATION
 flat out vec3 v_color;        // the core's colour (orientation), or -1: ink
+#endif
 flat out vec2 v_period;       // period (mm), inked fraction
 
 vec3 point(uint i) { return vec3(pts[3u * i], pts[3u * i + 1u], pts[3u * i + 2u]); }
@@ -80,9 +86,11 @@ void main() {
     float past = len > 1e-6 ? 0.5 * hw * seg_mm / len : 0.0;
     v_arc = segdata[2u * k] + (at_b ? seg_mm + past : -past);
     v_style = vec4(style[s0 + ST_CORE], style[s0 + ST_HALO], style[s0 + ST_GRAY], style[s0 + ST_PATTERN]);
+#if ORIENTATION
     vec3 dir = pb - pa;
     float dl = length(dir);
     v_color = style[s0 + ST_COLOR] > 0.5 ? (dl > 0.0 ? abs(dir) / dl : vec3(0.0)) : vec3(-1.0);
+#endif
     v_period = vec2(style[s0 + ST_PERIOD], style[s0 + ST_ON]);
 }
 #endif
@@ -92,11 +100,15 @@ in float v_side;
 in float v_eye_depth;
 in float v_arc;
 flat in vec4 v_style;
+#if ORIENTATION
 flat in vec3 v_color;
+#endif
 flat in vec2 v_period;
 layout(location = 0) out vec4 f_fiber;   // r: ink, g: covered (core or halo), b: gray (0 = full ink)
 layout(location = 1) out float f_depth;  // eye depth of the line, mm
+#if ORIENTATION
 layout(location = 2) out vec4 f_color;   // rgb: the core's colour by orientation, a: 1 where it has one
+#endif
 // the halo only ever pushes depth back: with a LESS test the rasteriser may reject a
 // fragment on its interpolated depth before shading it (conservative depth, GL 4.2)
 layout(depth_greater) out float gl_FragDepth;
@@ -125,6 +137,8 @@ void main() {
     gl_FragDepth = clamp(zw.x / zw.y * 0.5 + 0.5, 0.0, 1.0);
     f_fiber = vec4(core ? 1.0 : 0.0, 1.0, core ? v_style.z : 0.0, 1.0);
     f_depth = v_eye_depth;
+#if ORIENTATION
     f_color = core && v_color.x >= 0.0 ? vec4(v_color, 1.0) : vec4(0.0);
+#endif
 }
 #endif
