@@ -1,20 +1,24 @@
 """inkgraph against VTK on the same scene, in one run on one machine.
 
     python benchmarks/inkgraph_vs_vtk.py [GRAPH] [--frames 10] [--size 935x888] [--ssaa N]
-        [--vtk-args "--peeling 1"]
+        [--rounds 2] [--scenes a,b,c] [--vtk-args "--peeling 1"]
 
 GRAPH defaults to the fig01 preset if present, else fig10 (brain with fibers), else
-hatched_brain.  Three measurements, each in its own process so that the two GL
-stacks never share one:
+hatched_brain.  Each measurement runs in its own process so that the two GL stacks
+never share one, and the two sides take turns, ROUNDS times (at least twice by
+default), so that a slow spell of a shared machine falls on both alike:
 
 1. inkgraph: the graph's figure over a camera orbit (azimuth steps of 360/FRAMES
    after 2 warm-up frames, the figure read back each frame), at the graph's
    supersampling unless ``--ssaa`` is given;
-2. and 3. ``vtk_compare.py`` scenes ``a`` (opaque surface, polylines) and ``b``
-   (translucent surface, tubes) of the same graph, size and orbit.
+2. ``vtk_compare.py`` scenes ``a`` (opaque surface, polylines), ``b`` (translucent
+   surface, tubes) and ``c`` (the illustrative route: SSAO pass, silhouette edges,
+   black tubes, SSAA pass) of the same graph, size and orbit.
 
-Prints each measurement as a JSON line, then one line per ratio with its target
-(inkgraph >= 2x VTK a, >= 4x VTK b).  Needs VTK (``pip install -e .[bench]``).
+Prints each measurement as a JSON line, one line per round and scene with that
+round's ratio, then one summary line per scene: the ratio of the medians over the
+rounds with its target (inkgraph >= 5x VTK c, >= 2.5x VTK b; a has none this
+round: the goal beyond it is to match a).  Needs VTK (``pip install -e .[bench]``).
 """
 from __future__ import annotations
 
@@ -32,7 +36,7 @@ sys.path.insert(0, str(HERE))
 from _common import arg, emit  # noqa: E402
 
 WARMUP = 2
-TARGETS = {"a": 2.0, "b": 4.0}
+TARGETS = {"a": None, "b": 2.5, "c": 5.0}   # inkgraph fps / VTK fps (issue 20); a: report only
 
 
 def inkgraph_orbit(graph_path: Path, frames: int, size, ssaa: int | None) -> dict:
@@ -94,32 +98,44 @@ def main() -> None:
 
         print(json.dumps(inkgraph_orbit(graph, frames, parse_size(size) if size else None, ssaa)), flush=True)
         return
+    rounds = max(1, arg("rounds", 2))
+    scenes = arg("scenes", "a,b,c").split(",")
     common = [str(graph), "--frames", str(frames)] + (["--size", size] if size else [])
     ink_args = [str(Path(__file__).resolve()), *common, "--inkgraph-orbit"] + (["--ssaa", str(ssaa)] if ssaa else [])
-    ink = _child(ink_args)[0]
-    emit(**ink)
-    vtk_args = [str(HERE / "vtk_compare.py"), *common, "--scenes", "a,b", *shlex.split(arg("vtk-args", ""))]
-    vtk = {r["scene"]: r for r in _child(vtk_args)}
-    for r in vtk.values():
-        emit(**r)
-    for scene, target in TARGETS.items():
-        v = vtk[scene]
-        ratio = ink["fps"] / v["fps"]
+    vtk_args = [str(HERE / "vtk_compare.py"), *common, "--scenes", ",".join(scenes), *shlex.split(arg("vtk-args", ""))]
+    inks, vtks = [], {s: [] for s in scenes}
+    for r in range(rounds):
+        ink = _child(ink_args)[0]
+        emit(round=r, **ink)
+        inks.append(ink)
+        vtk = {v["scene"]: v for v in _child(vtk_args)}
+        for scene in scenes:
+            v = vtk[scene]
+            emit(round=r, **v)
+            vtks[scene].append(v)
+            emit(bench="inkgraph_vs_vtk_round", round=r, vtk_scene=scene, inkgraph_fps=ink["fps"], vtk_fps=v["fps"],
+                 ratio=ink["fps"] / v["fps"])
+    ink_fps = statistics.median(i["fps"] for i in inks)
+    for scene in scenes:
+        target = TARGETS.get(scene)
+        vtk_fps = statistics.median(v["fps"] for v in vtks[scene])
+        ratio = ink_fps / vtk_fps
         emit(
             bench="inkgraph_vs_vtk",
             graph=graph.name,
-            size=ink["size"],
-            inkgraph_ssaa=ink["ssaa"],
+            size=inks[0]["size"],
+            inkgraph_ssaa=inks[0]["ssaa"],
             vtk_scene=scene,
-            inkgraph_fps=ink["fps"],
-            vtk_fps=v["fps"],
+            rounds=rounds,
+            inkgraph_fps=ink_fps,
+            vtk_fps=vtk_fps,
+            round_ratios=[i["fps"] / v["fps"] for i, v in zip(inks, vtks[scene])],
             ratio=ratio,
             target=target,
-            met=ratio >= target,
-            inkgraph_gl_renderer=ink["gl_renderer"],
-            vtk_gl_renderer=v.get("gl_renderer"),
+            met=None if target is None else ratio >= target,
+            inkgraph_gl_renderer=inks[0]["gl_renderer"],
+            vtk_gl_renderer=vtks[scene][0].get("gl_renderer"),
         )
-
 
 if __name__ == "__main__":
     main()

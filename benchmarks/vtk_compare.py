@@ -1,7 +1,8 @@
 """VTK rendering the same scene as an inkgraph graph: the usual route, timed.
 
     python benchmarks/vtk_compare.py [GRAPH] [--frames 20] [--size 935x888]
-        [--scenes a,b] [--tube-radius 0.5] [--peeling 0] [--xvfb 0] [--save DIR]
+        [--scenes a,b,c] [--tube-radius 0.5] [--peeling 0] [--ssao-radius 4]
+        [--ssao-kernel 256] [--xvfb 0] [--save DIR]
 
 Needs VTK (``pip install -e .[bench]``).  The graph (default: the fig01 preset if
 present, else fig10, else hatched_brain) gives the iso-surface (its IsoExtract
@@ -13,7 +14,15 @@ triangles are the same), the streamlines (its StreamlinesSource, or the bundled
 ``b``  the surface at opacity 0.3 plus the fibers as tubes (vtkTubeFilter, 8
        sides, radius 0.5 mm), translucency by VTK's default order-independent
        transparency; ``--peeling 1`` uses depth peeling instead (about ten times
-       slower on llvmpipe for no visible gain on this scene).
+       slower on llvmpipe for no visible gain on this scene);
+``c``  the illustrative route a PyVista/VTK user builds (what PyVista's
+       ``enable_ssao``, ``add_silhouette``, black tubes and
+       ``enable_anti_aliasing('ssaa')`` assemble): the opaque surface with
+       screen-space ambient occlusion (``vtkSSAOPass``, ``--ssao-kernel`` 256
+       samples as PyVista's default, ``--ssao-radius`` 4 mm, blurred), its
+       silhouette edges recomputed for each camera (``vtkPolyDataSilhouette``,
+       black 2-pixel lines), the fibers as black tubes (as ``b``), the whole frame
+       supersampled by ``vtkSSAAPass``.
 
 Each frame advances the camera's azimuth by 360/FRAMES degrees about the scene's
 centre with inkgraph's camera (same eye, focal point, view-up, vertical view angle
@@ -189,8 +198,39 @@ def _n_triangles(pd) -> int:
 
 
 # ---------------------------------------------------------------------- scenes
-def build_scene(kind: str, surface, fibers, tube_radius: float, peeling: bool):
-    """A renderer for scene ``kind`` (``'a'`` or ``'b'``); returns ``(renderer, triangles, setup_s)``."""
+def _illustrative(ren, surface, ssao_radius: float, ssao_kernel: int) -> None:
+    """Scene ``c``'s extras on ``ren``: silhouette edges of ``surface`` for the renderer's
+    camera, and the render passes SSAA(SSAO(the usual render steps)), as PyVista builds them."""
+    import vtk
+
+    sil = vtk.vtkPolyDataSilhouette()
+    sil.SetInputData(surface)
+    sil.SetCamera(ren.GetActiveCamera())       # re-extracted whenever the camera moves
+    sil.SetEnableFeatureAngle(False)
+    sil.BorderEdgesOff()
+    lm = vtk.vtkPolyDataMapper()
+    lm.SetInputConnection(sil.GetOutputPort())
+    lm.ScalarVisibilityOff()
+    lm.SetResolveCoincidentTopologyToPolygonOffset()
+    la = vtk.vtkActor()
+    la.SetMapper(lm)
+    la.GetProperty().SetColor(0.0, 0.0, 0.0)
+    la.GetProperty().SetLineWidth(2.0)
+    ren.AddActor(la)
+    steps = vtk.vtkRenderStepsPass()
+    ssao = vtk.vtkSSAOPass()
+    ssao.SetDelegatePass(steps)
+    ssao.SetRadius(ssao_radius)
+    ssao.SetBias(0.005 * ssao_radius / 0.5)
+    ssao.SetKernelSize(ssao_kernel)
+    ssao.BlurOn()
+    ssaa = vtk.vtkSSAAPass()
+    ssaa.SetDelegatePass(ssao)
+    ren.SetPass(ssaa)
+
+
+def build_scene(kind: str, surface, fibers, tube_radius: float, peeling: bool, ssao_radius: float = 4.0, ssao_kernel: int = 256):
+    """A renderer for scene ``kind`` (``'a'``, ``'b'`` or ``'c'``); returns ``(renderer, triangles, setup_s)``."""
     import vtk
 
     t0 = time.perf_counter()
@@ -212,7 +252,7 @@ def build_scene(kind: str, surface, fibers, tube_radius: float, peeling: bool):
     if kind == "a":
         fm.SetInputData(fibers)
         fa.GetProperty().SetLineWidth(1.0)
-    elif kind == "b":
+    elif kind in ("b", "c"):
         tubes = vtk.vtkTubeFilter()
         tubes.SetInputData(fibers)
         tubes.SetNumberOfSides(8)
@@ -221,13 +261,17 @@ def build_scene(kind: str, surface, fibers, tube_radius: float, peeling: bool):
         tubes.Update()
         fm.SetInputData(tubes.GetOutput())
         triangles += _n_triangles(tubes.GetOutput())
-        sa.GetProperty().SetOpacity(0.3)
-        if peeling:
+        if kind == "c":
+            fa.GetProperty().SetColor(0.0, 0.0, 0.0)
+            _illustrative(ren, surface, ssao_radius, ssao_kernel)
+        else:
+            sa.GetProperty().SetOpacity(0.3)
+        if kind == "b" and peeling:
             ren.SetUseDepthPeeling(1)
             ren.SetMaximumNumberOfPeels(8)
             ren.SetOcclusionRatio(0.0)
     else:
-        raise ValueError(f"scene {kind!r}: expected 'a' or 'b'")
+        raise ValueError(f"scene {kind!r}: expected 'a', 'b' or 'c'")
     ren.AddActor(fa)
     return ren, triangles, time.perf_counter() - t0
 
@@ -241,12 +285,13 @@ def _set_camera(ren, settings: dict) -> None:
     cam.SetClippingRange(*settings["clipping_range"])
 
 
-def run_scene(kind: str, scene, surface, fibers, bounds, frames: int, tube_radius: float, peeling: bool, save: Path | None = None) -> dict:
+def run_scene(kind: str, scene, surface, fibers, bounds, frames: int, tube_radius: float, peeling: bool, save: Path | None = None,
+              ssao_radius: float = 4.0, ssao_kernel: int = 256) -> dict:
     """Time an orbit of ``frames`` frames of scene ``kind`` after ``WARMUP`` frames."""
     import vtk
 
     rw = _window(scene.size)
-    ren, triangles, setup = build_scene(kind, surface, fibers, tube_radius, peeling)
+    ren, triangles, setup = build_scene(kind, surface, fibers, tube_radius, peeling, ssao_radius, ssao_kernel)
     if kind == "b" and peeling:
         rw.SetAlphaBitPlanes(1)
     rw.AddRenderer(ren)
@@ -309,6 +354,8 @@ def main() -> None:
 
     size = parse_size(arg("size", "")) if "--size" in sys.argv else None
     scenes = arg("scenes", "a,b").split(",")
+    ssao_radius = arg("ssao-radius", 4.0)
+    ssao_kernel = arg("ssao-kernel", 256)
     tube_radius = arg("tube-radius", 0.5)
     peeling = bool(arg("peeling", 0))
     save = Path(arg("save", "")) if "--save" in sys.argv else None
@@ -326,14 +373,16 @@ def main() -> None:
     surface = _mesh_polydata(verts, faces, normals)
     fibers = _lines_polydata(sl.points, sl.offsets, sl.lengths)
     for kind in scenes:
-        r = run_scene(kind, scene, surface, fibers, bounds, frames, tube_radius, peeling, save)
+        r = run_scene(kind, scene, surface, fibers, bounds, frames, tube_radius, peeling, save, ssao_radius, ssao_kernel)
         emit(
             bench="vtk_compare",
             graph=scene.graph.name,
             size=list(scene.size),
             streamlines=sl.n_streamlines,
             surface_triangles=int(len(faces)),
-            tube_radius_mm=tube_radius if kind == "b" else None,
+            tube_radius_mm=tube_radius if kind in ("b", "c") else None,
+            ssao_radius_mm=ssao_radius if kind == "c" else None,
+            ssao_kernel=ssao_kernel if kind == "c" else None,
             data_s=data_s,
             vtk=vtk.vtkVersion.GetVTKVersion(),
             backend=backend,

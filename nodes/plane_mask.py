@@ -172,9 +172,20 @@ class PlaneMask(Node):
                     gbuffer.position.use(2)
                 prog["u_planes"].write(equations.tobytes())
                 prog["u_plane_count"].value = len(planes)
+                ctx.gpu.set_uniforms(prog, t_volume_slice=3, t_segmentation_slice=4)
                 for k, (first, count) in enumerate(ranges):
                     if not count:
                         continue
+                    point, normal = (np.asarray(x, float) for x in planes.planes[k])
+                    vslice = _section_texture(ctx.gpu, vol, point, normal, nearest=False)
+                    sslice = None
+                    if segmentation is not None:
+                        sslice = _section_texture(ctx.gpu, segmentation, point, normal, nearest=bool(p.gray_labels))
+                    for tex_axes, unit, name in ((vslice, 3, "volume"), (sslice, 4, "segmentation")):
+                        if tex_axes is not None:
+                            tex_axes[0].use(unit)
+                        ctx.gpu.set_uniforms(prog, **{f"u_{name}_sliced": tex_axes is not None,
+                                                      f"u_{name}_axes": tex_axes[1] if tex_axes is not None else (0, 1)})
                     prog["u_plane"].value = k
                     prog["u_gray_code"].value = gray_code(k) / 255.0
                     vao.render(moderngl.TRIANGLES, vertices=count, first=first)
@@ -198,6 +209,71 @@ class PlaneMask(Node):
                 # the lines lie on the cut faces (the shader discards elsewhere)
                 ctx.gpu.draw_fullscreen(cprog, region)
         return {"mask": TextureData(mask, cam, region=region), "contour": TextureData(contour, cam, display="ink", region=region)}
+
+
+#: Sample each axis-aligned plane's section of a grid from a 2D texture resampled once
+#: (`_section_texture`) instead of the 3D texture every frame.  False: the 3D lookups
+#: everywhere (benchmarks/plane_mask_bench.py times the two in one run).
+SECTION_TEXTURES = True
+
+# A plane is axis-aligned in a grid's index space when the other components of its
+# normal there are below this fraction of the largest.
+_ALIGNED = 1e-9
+
+
+def _fixed_index(volume: VolumeData, point: np.ndarray, n: np.ndarray) -> tuple[int, float] | None:
+    """``(m, c)`` when index ``m`` of ``volume`` is ``c`` all over the plane ``(point, n)``, else None."""
+    a = volume.affine[:3, :3]
+    g = a.T @ n                                   # the plane's function in index space
+    m = int(np.argmax(np.abs(g)))
+    if g[m] == 0 or any(abs(g[j]) > _ALIGNED * abs(g[m]) for j in range(3) if j != m):
+        return None
+    return m, float(n @ point - n @ volume.affine[:3, 3]) / float(g[m])
+
+
+def _section_array(volume: VolumeData, m: int, c: float, nearest: bool) -> np.ndarray | None:
+    """The grid's values on its index plane ``ijk[m] = c`` as the 3D texture would give
+    them there: linear between the two slices around ``c`` (edges clamped, as the
+    texture's clamping does), or the nearest slice for labels (the caller keeps the 3D
+    lookup where that is ambiguous, ``c`` halfway between two slices).
+    ``(shape[p], shape[q])`` float32 for the other two axes ``p < q``."""
+    arr = volume.array
+    last = arr.shape[m] - 1
+    k0 = int(np.floor(c))
+    t = c - k0
+    if nearest:
+        return np.take(arr, min(max(k0 + (t > 0.5), 0), last), axis=m).astype("f4")
+    if t < 1e-6 or t > 1 - 1e-6:                  # on a slice (every preset's planes)
+        return np.take(arr, min(max(k0 + (t > 0.5), 0), last), axis=m).astype("f4")
+    lo = np.take(arr, min(max(k0, 0), last), axis=m).astype("f4")
+    hi = np.take(arr, min(max(k0 + 1, 0), last), axis=m).astype("f4")
+    return lo + np.float32(t) * (hi - lo)
+
+
+def _section_texture(gpu, volume: VolumeData, point: np.ndarray, n: np.ndarray, nearest: bool):
+    """``(texture, axes)``: the plane's section of ``volume`` as a float32 2D texture with
+    linear filtering (texel ``(x, y)`` = index ``(ijk[axes[0]], ijk[axes[1]])``), built
+    once per plane and volume and kept with the volume's other GPU copies; None where
+    the plane is not axis-aligned in the volume's grid (the 3D texture serves)."""
+    if not SECTION_TEXTURES:
+        return None
+    fixed = _fixed_index(volume, point, n)
+    if fixed is None:
+        return None
+    m, c = fixed
+    axes = tuple(j for j in range(3) if j != m)
+    if volume.array.ndim != 3 or (nearest and abs(c - np.floor(c) - 0.5) < 1e-4):
+        return None
+
+    def make():
+        section = _section_array(volume, m, c, nearest)
+        data = np.ascontiguousarray(section.T)    # rows along axes[1], texels along axes[0]
+        tex = gpu.ctx.texture((section.shape[0], section.shape[1]), 1, data.tobytes(), dtype="f4")
+        tex.filter = (gpu.ctx.LINEAR, gpu.ctx.LINEAR)
+        tex.repeat_x = tex.repeat_y = False
+        return tex, data.nbytes
+
+    return gpu.uploads.get(volume, ("plane section", m, c, nearest), make), axes
 
 
 def _polygons(planes: PlanesData, volume: VolumeData, threshold: float) -> tuple[np.ndarray, list[tuple[int, int]]]:

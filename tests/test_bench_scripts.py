@@ -1,6 +1,8 @@
-"""The benchmark scripts' non-timed parts: the scale tractogram and the VTK camera.
+"""The benchmark scripts' non-timed parts: the scale tractogram and the VTK camera,
+and the shape of the GPU suite's document (its quick mode runs; its timings are
+only checked for being there and consistent).
 
-Nothing here runs VTK or times anything.
+Nothing here runs VTK.
 """
 from __future__ import annotations
 
@@ -146,3 +148,44 @@ def test_scene_reads_the_iso_surface_settings_from_the_graph():
     assert s.streamlines == data_root().resolve() / "bundles" / "all_bundles.trx"
     assert s.size == (935, 888)
     assert (s.view.azimuth, s.view.zoom) == (0.0, 1.25)
+
+
+def test_gpu_suite_quick_prints_one_document_with_every_measurement():
+    """benchmarks/gpu_suite.py --quick: every section runs (small sizes) and the one JSON
+    document on stdout carries the renderer, the driver and each figure's timings."""
+    import json
+
+    r = subprocess.run([sys.executable, str(BENCH / "gpu_suite.py"), "--quick", "--budget", "400"],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    doc = json.loads(r.stdout)  # the whole stdout is one document
+    assert doc["bench"] == "gpu_suite" and doc["quick"] is True
+    assert doc["renderer"] and doc["driver"] and doc["machine"]["cores"] >= 1
+    s = doc["sections"]
+    assert set(s) == {"fig01", "quality", "print", "streamlines", "editor", "steady"}
+    for name, sec in s.items():
+        assert "error" not in sec and "skipped" not in sec, (name, sec)
+        assert sec["seconds"] > 0
+    for size in ("200x190", "256x144"):
+        f = s["fig01"][size]
+        assert f["frames"] == 2 and 0 < f["min_s"] <= f["median_s"] and f["fps"] == pytest.approx(1 / f["median_s"])
+        # every node of fig01 ran and was timed
+        assert {"gbuffer", "hatch", "cut", "stipple", "fibers", "composite"} <= set(f["gpu_ms_per_node"])
+    assert s["fig01"]["ssaa"] == 2
+    for name in ("fig01_in_situ.json", "fig06_ssao_hatching.json"):
+        q = s["quality"][name]
+        # the default (2x2) render is close to the 4x4 one, but not the same image
+        assert 0 < q["mean_abs_gray_diff"] < 0.1 and q["met"] is None  # limits hold at 935x888 only
+    p = s["print"]
+    assert p["bare_gbuffer"] == [256, 256] and p["ratio"] == pytest.approx(p["print_warm_s"] / p["bare_s"])
+    assert p["file_bytes"] > 0 and p["big_print"]["size"] == [512, 512] and p["big_print"]["file_bytes"] > 0
+    for n in ("1000", "5000"):
+        sl = s["streamlines"][n]
+        assert sl["streamlines"] == int(n) and sl["median_s"] > 0 and sl["peak_rss_mb"] > 0
+        assert sl["inked_fraction"] > 0.01  # the fibers and the brain were drawn
+    assert s["streamlines"]["5000"]["met_memory"] is True
+    e = s["editor"]
+    assert e["change_to_preview_ms"] > 0 and e["orbit_previews_per_s"] > 0
+    assert e["runs_during_changes"]["gbuffer (GBuffer)"] == 0  # a hatch change re-ran no geometry
+    st = s["steady"]
+    assert st["frames"] == 20 and st["gl_objects_same"] is True and st["deterministic"] is True
