@@ -250,3 +250,22 @@ def test_gray_reaches_the_screen_image_without_the_colour_link(gl):
     assert set(np.unique(img[..., 0])) == {128, 255}
     img = testing.read(testing.run_node(Composite({"style": "print"}), camera=cam, layers=[], fibers=out["fibers"])["image"])
     assert set(np.unique(img[..., 0])) == {0, 255}
+
+
+def test_a_trx_file_gives_its_groups_and_its_label_fields(tmp_path):
+    import nibabel as nib
+    import trx.trx_file_memmap as tmm
+    from nibabel.streamlines import Tractogram
+
+    lines = [_vertical(y).astype(np.float32) for y in (0, 5, 10, 15)]
+    tg = Tractogram(lines, affine_to_rasmm=np.eye(4), data_per_streamline={"tract_id": np.array([[2], [5], [2], [5]], np.int16)})
+    trx = tmm.TrxFile.from_tractogram(tg, reference=nib.Nifti1Image(np.zeros((4, 4, 4), np.float32), np.eye(4)))
+    trx.groups = {"af_l": np.array([0, 2], np.uint32), "cst_r": np.array([1], np.uint32)}
+    tmm.save(trx, str(tmp_path / "t.trx"))
+    trx.close()
+    s = StreamlinesSource({"path": str(tmp_path / "t.trx")}).run(CheckContext(tmp_path))["streamlines"]
+    assert s.names == ("af_l", "cst_r", "ungrouped") and list(s.bundle_ids) == [0, 1, 0, 2]
+    s = StreamlinesSource({"path": str(tmp_path / "t.trx"), "labels": "tract_id", "label_names": {"5": "cst_r"}}).run(CheckContext(tmp_path))["streamlines"]
+    assert s.names == ("label_2", "cst_r") and list(s.bundle_ids) == [0, 1, 0, 1]
+    with pytest.raises(DataError, match=r"has no data-per-streamline field 'bundle' \(fields: 'tract_id'\)"):
+        StreamlinesSource({"path": str(tmp_path / "t.trx"), "labels": "bundle"}).run(CheckContext(tmp_path))
