@@ -553,6 +553,9 @@ class StrokeGroup:
         RGB 0..1, set by the vector stage from ``paint`` and the composite's style.
     depth : float
         Mean eye depth of the marks, mm (0: not known); groups are painted in list order.
+    coverage : float
+        Ink coverage 0..1 of the paint: the colour is mixed this far from the paper
+        towards it (gray levels of a graded mask).
     """
 
     layer: str
@@ -563,6 +566,7 @@ class StrokeGroup:
     paint: str = "ink"
     color: Optional[tuple] = None
     depth: float = 0.0
+    coverage: float = 1.0
 
     KINDS = ("lines", "fills", "dots")
 

@@ -47,15 +47,19 @@ def composite_marks(node, gpu, port, inputs, outputs, marks_of, **context):
             surface = gpu.read_texture(gbuffer.normal)[..., 3].astype(np.float32)   # eye depth, 0 = none
         groups += marks_of(fibers, surface_depth=surface)
     ink = node.context_ink()
+    paper = np.asarray(p.paper, float)
+    if p.style == "print":   # pure black and white: a graded mask's light bands go, the rest is ink
+        groups = [g for g in groups if g.coverage >= 0.5]
+        for g in groups:
+            g.coverage = 1.0
     for g in groups:
         if g.color is not None:
             continue
         if g.paint == "paper":
             g.color = tuple(p.paper)
-        elif g.paint == "fiber_ink":
-            g.color = tuple(p.fiber_ink)
         else:
-            g.color = tuple(ink)
+            c = np.asarray(p.fiber_ink if g.paint == "fiber_ink" else ink, float)
+            g.color = tuple(float(x) for x in paper + (c - paper) * g.coverage)
     return groups
 
 

@@ -153,3 +153,31 @@ def test_plotter_svg_holds_only_visible_ink_pen_by_pen(tmp_path):
     write_vector(path, strokes, plotter=True)
     text = path.read_text()
     assert "<image" not in text and 'inkscape:label="pen 1 (#8c8c8c)"' in text
+
+
+def test_a_graded_mask_keeps_its_gray_levels_and_a_thin_line_stays_one_fill():
+    from inkgraph.vector import mask_outlines
+
+    ramp = np.tile(np.linspace(0.0, 1.0, 64, dtype=np.float32), (40, 1))   # gray values, as on a sliced plane
+    groups = mask_outlines(ramp, 0.5, "slice")
+    assert [g.coverage for g in groups] == [0.25, 0.5, 0.75, 1.0]
+    for g in groups:   # each band's fill starts where the ramp passes its level
+        lo = g.coverage - 0.125
+        assert abs(g.points[:, 0].min() - lo * 63) <= 1.0
+    line = np.zeros((40, 64), np.float32)
+    line[19, :] = 0.6
+    line[20, :] = 1.0
+    line[21, :] = 0.4                                                        # an anti-aliased contour line
+    groups = mask_outlines(line, 0.5, "contour")
+    assert len(groups) == 1 and groups[0].coverage == 1.0
+    # rows 19 and 20 are ink: their pixels span y = 19 .. 21
+    assert groups[0].points[:, 1].min() == 19.0 and groups[0].points[:, 1].max() == 21.0
+
+
+def test_a_node_without_marks_hands_on_its_inputs_marks_with_a_warning(capsys, tmp_path):
+    svg = tmp_path / "fig.svg"
+    code, _, err = run(capsys, "render", "fig_bundles", "-o", svg, "--size", "160x152")
+    assert code == 0, err
+    assert "warning: node 'annotate' (Annotate) has no vector marks" in err
+    text = svg.read_text()
+    assert 'id="fibers"' in text and 'id="hatch"' in text

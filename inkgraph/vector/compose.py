@@ -19,11 +19,12 @@ None: no marks of its own (the outline fallback is used).
 """
 from __future__ import annotations
 
+import warnings
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..errors import ParamError
+from ..errors import InkgraphWarning, ParamError
 from ..values import StrokeGroup, StrokesData, TextureData
 
 if TYPE_CHECKING:
@@ -61,22 +62,45 @@ def marks_function(node):
     return None
 
 
+#: Gray levels a graded mask (one that is not ink or paper alone) is drawn with.
+GRAY_LEVELS = 4
+
+
 def mask_outlines(mask: np.ndarray, threshold: float, layer: str, paint: str = "ink") -> list[StrokeGroup]:
     """The outlines of ``mask > threshold`` as one group of filled paths (even-odd: holes stay open).
+
+    A graded mask (most of its non-zero pixels between ink and paper: gray values on a
+    plane) becomes `GRAY_LEVELS` nested fills instead, light to dark, each at the
+    coverage of its band, so its tones survive as vectors.
 
     Parameters
     ----------
     mask : (H, W) float ndarray
         Top row first.
     """
+    from scipy import ndimage
+
+    a = np.asarray(mask, np.float32)
+    # graded: gray inside its marks, not only on their anti-aliased rims (thin lines)
+    inner = ndimage.binary_erosion(a > 0.02, np.ones((3, 3), bool))
+    graded = threshold >= 0.1 and inner.sum() > 64 and float(((a > 0.1) & (a < 0.9) & inner).sum()) > 0.5 * float(inner.sum())
+    if not graded:
+        return _outlines(a > threshold, layer, paint, 1.0)
+    groups = []
+    for k in range(GRAY_LEVELS):
+        lo = k / GRAY_LEVELS
+        groups += _outlines(a > lo + 0.5 / GRAY_LEVELS, layer, paint, (k + 1) / GRAY_LEVELS)
+    return groups
+
+
+def _outlines(on: np.ndarray, layer: str, paint: str, coverage: float) -> list[StrokeGroup]:
     from skimage.measure import find_contours
 
-    on = np.asarray(mask, np.float32) > threshold
     if not on.any():
         return []
     padded = np.pad(on.astype(np.float32), 1)   # contours of what touches the border close
     loops = [np.stack([c[:, 1] - 0.5, c[:, 0] - 0.5], axis=1) for c in find_contours(padded, 0.5)]
-    return [StrokeGroup.from_polylines(layer, "fills", loops, 0.0, paint=paint)]
+    return [StrokeGroup.from_polylines(layer, "fills", loops, 0.0, paint=paint, coverage=coverage)]
 
 
 def _mask_array(gpu, value: TextureData) -> np.ndarray:
@@ -104,14 +128,36 @@ class _Marks:
             if fn is not None:
                 groups = fn(ex.runtime, port, ex._inputs(nid), ex._cache[nid].outputs, self, **context)
         if groups is None:
-            if not isinstance(value, TextureData) or value.components != 1:
+            if isinstance(value, TextureData) and value.components == 1:
+                layer = f"{nid}-{port}" if nid else "ink"
+                return mask_outlines(_mask_array(ex.runtime, value), threshold, layer, paint)
+            if nid is None:
                 return []
-            layer = f"{nid}-{port}" if nid else "ink"
-            return mask_outlines(_mask_array(ex.runtime, value), threshold, layer, paint)
+            return self._pass_through(nid, port, **context)
         for g in groups:
             if not g.layer:
                 g.layer = nid
         return list(groups)
+
+    def _pass_through(self, nid: str, port: str, **context) -> list[StrokeGroup]:
+        """A node without marks that draws over an input of its output's type (Annotate over
+        the figure): that input's marks, with a warning that its own drawing is left out."""
+        ex = self.executor
+        node = ex.planner.nodes[nid]
+        cls = type(node)
+        out_type = cls.outputs[port].type
+        inputs = ex._inputs(nid)
+        groups = []
+        for name, inp in cls.inputs.items():
+            if inp.type != out_type:
+                continue
+            values = inputs.get(name)
+            for v in (values if isinstance(values, list) else [values]):
+                if v is not None:
+                    groups += self(v, **context)
+        warnings.warn(f"node {nid!r} ({cls.type_name}) has no vector marks: the vector file holds the marks of its "
+                      f"input{'s' if len(groups) != 1 else ''} without what the node itself draws", InkgraphWarning, stacklevel=2)
+        return groups
 
 
 def check_vector_request(executor: "Executor", request: "FrameRequest") -> None:
