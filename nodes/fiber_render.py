@@ -121,6 +121,16 @@ class FiberRender(Node):
             out.append(ResolvedStyle(name, width, core, halo, get("pattern"), gray, emphasis, get("color"), p.dash_length))
         return out
 
+    def notes(self, ctx, streamlines=None) -> list[str]:
+        """No lines; but a style of a bundle the linked source does not have is the error
+        the render would give, found by `inkgraph validate` without a GPU."""
+        if streamlines is not None:
+            try:
+                self.styles(streamlines.names)
+            except ParamError as e:
+                raise ParamError(f"node {ctx.node_id!r} ({self.type_name}): {e}") from None
+        return []
+
     def style_table(self, styles: list[ResolvedStyle], cam) -> np.ndarray:
         """``(B, 8)`` float32 rows the shader reads per bundle (see shaders/fiber.glsl)."""
         mm_per_px = cam.pixel_scale / max(cam.px_per_mm, 1e-9)

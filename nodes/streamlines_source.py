@@ -93,6 +93,14 @@ class StreamlinesSource(Node):
             return [str(e)]
         return []
 
+    def inspect(self, ctx):
+        """The streamlines and their bundles, for `inkgraph validate` (FiberRender checks
+        its styles' bundle names against them)."""
+        try:
+            return {"streamlines": self._read(ctx)}
+        except DataError:
+            return None      # check() tells
+
     def cache_token(self, ctx):
         tokens = [file_token(f) for f in self._files(ctx)]
         spec = self.params.labels

@@ -269,3 +269,22 @@ def test_a_trx_file_gives_its_groups_and_its_label_fields(tmp_path):
     assert s.names == ("label_2", "cst_r") and list(s.bundle_ids) == [0, 1, 0, 1]
     with pytest.raises(DataError, match=r"has no data-per-streamline field 'bundle' \(fields: 'tract_id'\)"):
         StreamlinesSource({"path": str(tmp_path / "t.trx"), "labels": "bundle"}).run(CheckContext(tmp_path))
+
+
+def test_inkgraph_validate_finds_a_style_of_an_unknown_bundle(tmp_path, capsys):
+    from inkgraph.cli import main
+
+    graph = tmp_path / "g.json"
+    doc = {"format_version": 1, "output": "f.fibers", "nodes": [
+        {"id": "tracts", "type": "StreamlinesSource", "params": {}},
+        {"id": "f", "type": "FiberRender", "params": {"bundles": {"af_l": {"gray": 0.2}}}}],
+        "links": [{"from": "tracts.streamlines", "to": "f.streamlines"}]}
+    graph.write_text(__import__("json").dumps(doc))
+    assert main(["validate", str(graph)]) == 0
+    capsys.readouterr()
+    doc["nodes"][1]["params"]["bundles"] = {"arcuate": {"gray": 0.2}}
+    graph.write_text(__import__("json").dumps(doc))
+    assert main(["validate", str(graph)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["error: node 'f' (FiberRender): parameter 'bundles': no bundle 'arcuate' in the streamlines "
+                   "(bundles: 'af_l', 'cc_forceps_major', 'cst_r')"]
