@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from inkgraph import testing
-from inkgraph.nodes import Annotate, Composite, FiberRender, GBuffer
+from inkgraph.nodes import Annotate, FiberRender, GBuffer
 from inkgraph.nodes.annotate import orientation_letters, project, scale_bar_pixels
 from inkgraph.ports import StreamlinesData
 
@@ -119,8 +119,6 @@ def test_text_scales_with_the_dpi(gl):
 
 
 def test_print_style_is_black_on_white_per_output_pixel(gl):
-    from inkgraph.executor import RunContext  # noqa: F401  (the frame's ssaa comes from the request)
-
     s = _bundles()
     cam = testing.camera([s.bounds], (200, 160), {"projection": "orthographic"})
     fibers = testing.run_node(FiberRender({"bundles": {"cst_r": {"emphasis": "context"}}}), camera=cam, streamlines=s)["fibers"]

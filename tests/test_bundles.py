@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from inkgraph import testing
-from inkgraph.errors import DataError, GraphError, ParamError
+from inkgraph.errors import DataError, ParamError
 from inkgraph.node import CheckContext
 from inkgraph.nodes import Composite, FiberRender, StreamlinesSource
 from inkgraph.ports import StreamlinesData
