@@ -65,6 +65,8 @@ class Annotate(Node):
     def run(self, ctx, image, fibers=None):
         cam = image.camera or ctx.camera
         size = tuple(image.size)
+        if self.params.legend and (fibers is None or not fibers.styles):
+            ctx.warn("legend is on but no bundles reach input 'fibers' (link FiberRender's fibers to it): no legend drawn")
         overlay = self.draw(cam, size, fibers.styles if fibers is not None else (), ssaa=int(getattr(ctx.frame, "ssaa", 1) or 1))
         out = ctx.texture(size, 4, "f1")
         with ctx.scratch(size, 4, "f1") as tex:

@@ -160,3 +160,12 @@ def test_a_tiled_render_annotates_like_the_whole_frame(gl):
     ex.release()
     assert (whole[..., 0] < 128).sum() > 500
     assert np.array_equal(whole, tiled)
+
+
+def test_a_legend_without_fibers_is_a_warning(gl):
+    from inkgraph.errors import DataWarning
+
+    cam = testing.camera([np.array([[-60, -60, -60], [60, 60, 60.0]])], SIZE)
+    with pytest.warns(DataWarning, match=r"legend is on but no bundles reach input 'fibers'"):
+        img = _annotate({"legend": True}, cam)
+    assert (img[..., :3] == 255).all()
