@@ -1,6 +1,7 @@
 """inkgraph's built-in nodes, one technique per module (installed as ``inkgraph.nodes``)."""
 from .activation import ActivationContours
 from .annotate import Annotate
+from .brain_mask import BrainMask
 from .composite import Composite
 from .cutting_planes import CuttingPlanes
 from .fiber_render import FiberRender
@@ -39,6 +40,7 @@ __all__ = [
     "ActivationContours",
     "TissueClasses",
     "TrackDensity",
+    "BrainMask",
     "StreamlineSelect",
     "Annotate",
 ]

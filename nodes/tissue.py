@@ -125,6 +125,8 @@ class TissueClasses(Node):
 
         if mask is None:
             inside = t1.array > self.params.background
+        elif mask.array.shape[:3] == t1.array.shape[:3] and np.allclose(mask.affine, t1.affine):
+            inside = np.asarray(mask.array) > 0           # the same grid: no resampling
         else:
             shape = t1.array.shape[:3]
             ijk = np.indices(shape).reshape(3, -1).T.astype(np.float64)
@@ -146,7 +148,15 @@ class TissueClasses(Node):
                None if mask is None else (id(mask), mask.version))
 
         def compute():
-            probs = tissue_probabilities(t1.array, self._brain(t1, mask), beta=p.beta, sigma=p.sigma, iterations=p.iterations)
+            brain = self._brain(t1, mask)
+            # only the brain's box (and the smoothing's reach) is classified: the rest is 0
+            idx = np.argwhere(brain)
+            pad = int(np.ceil(3 * p.sigma)) + 1
+            lo = np.maximum(idx.min(0) - pad, 0)
+            hi = np.minimum(idx.max(0) + pad + 1, brain.shape)
+            box = tuple(slice(a, b) for a, b in zip(lo, hi))
+            probs = np.zeros(t1.array.shape[:3] + (3,), np.float32)
+            probs[box] = tissue_probabilities(t1.array[box], brain[box], beta=p.beta, sigma=p.sigma, iterations=p.iterations)
             name = t1.source or "T1"
             return tuple(VolumeData(np.ascontiguousarray(probs[..., k]), t1.affine, f"{label} of {name}")
                          for k, label in enumerate(("CSF", "gray matter", "white matter")))
