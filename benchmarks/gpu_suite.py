@@ -28,8 +28,10 @@ Sections (full size; ``--quick`` sizes in brackets):
                 limits are 1.15 x 0.0132 (fig01) and 1.15 x 0.0101 (fig06).
 ``print``       fig11b_print 2048x2048 [128x128] at its ssaa, the TIFF written, with
                 the view-independent nodes cached, against the bare (2x) G-buffer
-                pass with an RGBA8 read-back (target <= 3x); and an 8192x8192
-                [512x512] print of the same graph (target under 1 s on a GPU).
+                pass with an RGBA8 read-back (target <= 3x).
+``big_print``   an 8192x8192 [512x512] print of the same graph at its ssaa (tiled
+                where the framebuffer exceeds the GPU's limit), the TIFF written,
+                cold and then warm (target under 1 s on a GPU).
 ``streamlines`` fig10 (surface, hatching and haloed fibers) with 10^5 [1 000]
                 streamlines, final frames at 935x888 [200x190] (target >= 1 fps),
                 and 10^6 [5 000]: the cold first frame, the final orbit frame
@@ -60,7 +62,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 from _common import arg  # noqa: E402
 
-SECTIONS = ("fig01", "quality", "print", "streamlines", "editor", "steady")
+SECTIONS = ("fig01", "quality", "print", "big_print", "streamlines", "editor", "steady")
 
 FULL = {
     "fig01_sizes": [(935, 888), (1920, 1080)], "fig01_frames": 30,
@@ -217,18 +219,36 @@ def section_print(c: dict) -> dict:
     out = {"graph": "fig11b_print.json", "size": list(size), "ssaa": ssaa, "print_warm_s": w, "bare_s": b,
            "bare_gbuffer": list(big), "ratio": w / b, "target": 3.0, "met": w / b <= 3.0,
            "file_bytes": (tmp / "print.tif").stat().st_size}
-    bsize = c["big_print"]
-    req = FrameRequest.make(graph, size=bsize, view=view())
-    t = time.perf_counter()
-    write_image(tmp / "big.tif", ex.render_array(req), dpi=req.dpi)
-    first = time.perf_counter() - t
-    req = FrameRequest.make(graph, size=bsize, view=view())
-    t = time.perf_counter()
-    write_image(tmp / "big.tif", ex.render_array(req), dpi=req.dpi)
-    again = time.perf_counter() - t
     ex.release()
-    out["big_print"] = {"size": list(bsize), "ssaa": req.ssaa, "first_s": first, "warm_s": again,
-                        "file_bytes": (tmp / "big.tif").stat().st_size, "target_s_gpu": 1.0}
+    for f in tmp.iterdir():
+        f.unlink()
+    tmp.rmdir()
+    return out
+
+
+def section_big_print(c: dict) -> dict:
+    """The 8192x8192 print in a process of its own (its memory is the largest)."""
+    import inkgraph
+    from inkgraph import Executor, FrameRequest
+    from inkgraph.imageio import write_image
+
+    graph = inkgraph.load(_preset("fig11b_print.json"))
+    tmp = Path(tempfile.mkdtemp(prefix="inkgraph_suite_big_"))
+    ex = Executor(graph)
+    bsize = c["big_print"]
+    times = []
+    for k in range(2):   # the first with the view-independent nodes cold, then warm
+        view = graph.view.model_copy(update={"azimuth": graph.view.azimuth + 0.5 * (k + 1)})
+        req = FrameRequest.make(graph, size=bsize, view=view)
+        t = time.perf_counter()
+        write_image(tmp / "big.tif", ex.render_array(req), dpi=req.dpi)
+        times.append(time.perf_counter() - t)
+    limit = ex.framebuffer_limit
+    ex.release()
+    fw, fh = req.framebuffer_size
+    out = {"graph": "fig11b_print.json", "size": list(bsize), "ssaa": req.ssaa, "framebuffer": [fw, fh],
+           "tiled": fw > limit or fh > limit, "first_s": times[0], "warm_s": times[1],
+           "file_bytes": (tmp / "big.tif").stat().st_size, "target_s_gpu": 1.0, "peak_rss_mb": _peak_mb()}
     for f in tmp.iterdir():
         f.unlink()
     tmp.rmdir()
@@ -365,7 +385,7 @@ def main() -> None:
     c = QUICK if "--quick" in sys.argv else FULL
     if "--section" in sys.argv:   # a child: one section, one JSON line
         name = arg("section", "")
-        fn = {"fig01": section_fig01, "quality": section_quality, "print": section_print,
+        fn = {"fig01": section_fig01, "quality": section_quality, "print": section_print, "big_print": section_big_print,
               "editor": section_editor, "steady": section_steady}[name]
         print(json.dumps(fn(c)), flush=True)
         return

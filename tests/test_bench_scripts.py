@@ -162,7 +162,7 @@ def test_gpu_suite_quick_prints_one_document_with_every_measurement():
     assert doc["bench"] == "gpu_suite" and doc["quick"] is True
     assert doc["renderer"] and doc["driver"] and doc["machine"]["cores"] >= 1
     s = doc["sections"]
-    assert set(s) == {"fig01", "quality", "print", "streamlines", "editor", "steady"}
+    assert set(s) == {"fig01", "quality", "print", "big_print", "streamlines", "editor", "steady"}
     for name, sec in s.items():
         assert "error" not in sec and "skipped" not in sec, (name, sec)
         assert sec["seconds"] > 0
@@ -178,7 +178,9 @@ def test_gpu_suite_quick_prints_one_document_with_every_measurement():
         assert 0 < q["mean_abs_gray_diff"] < 0.1 and q["met"] is None  # limits hold at 935x888 only
     p = s["print"]
     assert p["bare_gbuffer"] == [256, 256] and p["ratio"] == pytest.approx(p["print_warm_s"] / p["bare_s"])
-    assert p["file_bytes"] > 0 and p["big_print"]["size"] == [512, 512] and p["big_print"]["file_bytes"] > 0
+    assert p["file_bytes"] > 0
+    b = s["big_print"]
+    assert b["size"] == [512, 512] and b["framebuffer"] == [1024, 1024] and b["file_bytes"] > 0 and b["warm_s"] > 0
     for n in ("1000", "5000"):
         sl = s["streamlines"][n]
         assert sl["streamlines"] == int(n) and sl["median_s"] > 0 and sl["peak_rss_mb"] > 0
