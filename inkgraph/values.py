@@ -573,8 +573,12 @@ class StrokeGroup:
     def __post_init__(self):
         if self.kind not in self.KINDS:
             raise ValueError(f"stroke group {self.layer!r}: kind {self.kind!r} is not one of {', '.join(self.KINDS)}")
-        self.points = np.asarray(self.points, np.float64).reshape(-1, 2)
-        self.offsets = np.asarray(self.offsets, np.int64).reshape(-1)
+        # arrays already in form are kept as they are: groups may share one geometry
+        pts, off = self.points, self.offsets
+        if not (isinstance(pts, np.ndarray) and pts.dtype == np.float64 and pts.ndim == 2 and pts.shape[1] == 2):
+            self.points = np.asarray(pts, np.float64).reshape(-1, 2)
+        if not (isinstance(off, np.ndarray) and off.dtype == np.int64 and off.ndim == 1):
+            self.offsets = np.asarray(off, np.int64).reshape(-1)
 
     @classmethod
     def from_polylines(cls, layer: str, kind: str, polylines, width: float, **kw) -> "StrokeGroup":

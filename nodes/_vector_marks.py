@@ -12,6 +12,8 @@ the same marks as its node's raster pass, from the same inputs and buffers:
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from inkgraph.values import StrokeGroup
@@ -143,7 +145,8 @@ def fiber_marks(node, gpu, port, inputs, outputs, marks_of, surface_depth=None, 
     lines, width = {}, {}
     for s in slabs:
         sel = np.flatnonzero(run_slab == s)
-        lines[s] = [xy[a : b + 1] for a, b in zip(run_first[sel], run_last[sel])]
+        # one geometry per slab, shared by its core and its halos (a writer may store it once)
+        lines[s] = StrokeGroup.from_polylines("", "lines", [xy[a : b + 1] for a, b in zip(run_first[sel], run_last[sel])], 1.0)
         d = near + (s + 0.5) * slab_mm
         cue = 1.0 - p.depth_cue * min(max((d - near) / max(far - near, 1e-6), 0.0), 1.0)
         width[s] = p.width * cam.pixel_scale * cue
@@ -161,9 +164,9 @@ def fiber_marks(node, gpu, port, inputs, outputs, marks_of, surface_depth=None, 
                     if t + m > s and (t, m) not in emitted:
                         emitted.add((t, m))
                         gap = p.core + (1.0 - p.core) * m / tiers
-                        groups.append(StrokeGroup.from_polylines("", "lines", lines[t], width[t] * gap, paint="paper",
-                                                                 depth=near + (t + 0.5) * slab_mm))
-        groups.append(StrokeGroup.from_polylines("", "lines", lines[s], width[s] * p.core, paint="fiber_ink", depth=d))
+                        groups.append(dataclasses.replace(lines[t], width=width[t] * gap, paint="paper",
+                                                          depth=near + (t + 0.5) * slab_mm))
+        groups.append(dataclasses.replace(lines[s], width=width[s] * p.core, paint="fiber_ink", depth=d))
     return groups
 
 

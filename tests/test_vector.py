@@ -112,6 +112,7 @@ def test_fig01_small_svg_matches_the_raster_render(capsys, tmp_path, gl):
         assert code == 0, err
     text = svg.read_text()
     assert "<image" not in text
+    assert text.count("<use") > text.count("<defs>") == 1    # a fiber slab's halos and core share one path
     layers = re.findall(r'<g id="([^"]+)" inkscape:groupmode="layer"', text)
     assert layers == ["hatch", "cut-mask", "stipple", "cut-contour", "fibers"]
     m = compare_to_raster(rasterize_svg(svg, (320, 304)), np.asarray(Image.open(png).convert("L")))

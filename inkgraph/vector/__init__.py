@@ -46,10 +46,13 @@ def simplified(strokes: StrokesData, tolerance: float = SIMPLIFY_PX) -> StrokesD
     """``strokes`` with each polyline (not outlines or dots) simplified within ``tolerance``."""
     import dataclasses
 
-    groups = []
+    groups, done = [], {}
     for g in strokes.groups:
         if g.kind == "lines" and len(g.points):
-            pts, off = simplify_polylines(g.points, g.offsets, tolerance)
+            key = (id(g.points), id(g.offsets))   # groups sharing a geometry keep sharing it
+            if key not in done:
+                done[key] = simplify_polylines(g.points, g.offsets, tolerance)
+            pts, off = done[key]
             g = dataclasses.replace(g, points=pts, offsets=off)
         groups.append(g)
     return dataclasses.replace(strokes, groups=groups)

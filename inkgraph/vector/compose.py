@@ -19,6 +19,7 @@ None: no marks of its own (the outline fallback is used).
 """
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from typing import TYPE_CHECKING, Any
 
@@ -201,7 +202,11 @@ def collect_strokes(executor: "Executor", request: "FrameRequest", output: str |
     node = executor.planner.nodes[nid]
     paper = tuple(getattr(getattr(node, "params", None), "paper", (1.0, 1.0, 1.0)))
     s = 1.0 / request.ssaa
-    groups = [g.scaled(s) for g in groups]
+    if s != 1.0:
+        scaled = {}   # groups sharing a geometry (a fiber slab's halos and core) keep sharing it
+        for i, g in enumerate(groups):
+            pts = scaled.setdefault(id(g.points), g.points * s)
+            groups[i] = dataclasses.replace(g, points=pts, width=g.width * s)
     for g in groups:
         if g.color is None:
             g.color = (1.0, 1.0, 1.0) if g.paint == "paper" else (0.0, 0.0, 0.0)

@@ -53,19 +53,35 @@ def _style(group: StrokeGroup) -> str:
 def svg_text(strokes: StrokesData) -> str:
     """The SVG document of ``strokes``: page size in millimetres from its dpi, a paper
     rectangle, then each layer as an Inkscape layer (``<g inkscape:groupmode="layer">``)
-    holding one path per group in paint order."""
+    holding one path per group in paint order; a geometry that several groups share is
+    one path in ``<defs>`` that each group's ``<use>`` strokes in its own style."""
     w, h = strokes.size
     mm = 25.4 / strokes.dpi
     out = [
         '<?xml version="1.0" encoding="UTF-8" standalone="no"?>\n',
         '<svg xmlns="http://www.w3.org/2000/svg" '
-        'xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape" version="1.1" '
+        'xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape" xmlns:xlink="http://www.w3.org/1999/xlink" version="1.1" '
         f'width="{w * mm:.3f}mm" height="{h * mm:.3f}mm" viewBox="0 0 {w} {h}">\n',
         f'<rect id="paper" x="0" y="0" width="{w}" height="{h}" fill="{_hex(strokes.paper)}"/>\n',
     ]
+    # a geometry several groups share (a fiber slab's halos and core) is stored once
+    groups = strokes.groups
+    count: dict = {}
+    for g in groups:
+        if g.kind == "lines" and len(g.points):
+            key = (id(g.points), id(g.offsets))
+            count[key] = count.get(key, 0) + 1
+    shared: dict = {}
+    defs = []
+    for g in groups:
+        key = (id(g.points), id(g.offsets))
+        if count.get(key, 0) > 1 and key not in shared:
+            shared[key] = f"geometry-{len(shared) + 1}"
+            defs.append(f'<path id="{shared[key]}" d="{path_data(g)}"/>\n')
+    if defs:
+        out += ["<defs>\n", *defs, "</defs>\n"]
     used: dict[str, int] = {}
     i = 0
-    groups = strokes.groups
     while i < len(groups):
         layer = groups[i].layer
         j = i
@@ -76,9 +92,13 @@ def svg_text(strokes: StrokesData) -> str:
         gid = layer if n == 0 else f"{layer}-{n + 1}"
         out.append(f'<g id={quoteattr(gid)} inkscape:groupmode="layer" inkscape:label={quoteattr(gid)}>\n')
         for k, g in enumerate(groups[i:j]):
+            name = quoteattr(f"{gid}-{g.paint}-{k + 1}")
+            ref = shared.get((id(g.points), id(g.offsets)))
+            if ref is not None:
+                out.append(f'<use id={name} xlink:href="#{ref}" {_style(g)}/>\n')
+                continue
             d = path_data(g)
             if d:
-                name = quoteattr(f"{gid}-{g.paint}-{k + 1}")
                 out.append(f'<path id={name} {_style(g)} d="{d}"/>\n')
         out.append("</g>\n")
         i = j
