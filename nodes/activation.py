@@ -32,7 +32,9 @@ class ActivationContours(Node):
     cross-hatches positive ones and hatches negative ones one way, ``hatch`` hatches both
     one way (``fill_spacing`` mm apart, along the plane's diagonals).  With a ``gbuffer``,
     ``outline`` holds the same contours on the surfaces it saw: where a cluster meets the
-    cortex, for Composite's ``layers``.  ``sign`` keeps one side only.  Values off the
+    cortex, for Composite's ``layers``; with ``beneath`` > 0 it also hatches the surface
+    where a cluster lies under it within that depth along the view (one way past the first
+    threshold, cross-hatched past the last), so a buried cluster shows through the cortex.  ``sign`` keeps one side only.  Values off the
     map's grid read as 0 (no activation).
     """
 
@@ -59,6 +61,7 @@ class ActivationContours(Node):
         fill_spacing: float = Field(2.0, ge=0.3, le=50, description="Distance between the fill's lines, mm.")
         fill_width: float = Field(0.5, ge=0.1, le=10, description="Width of the fill's lines, output pixels at 96 dpi.")
         outline_width: float = Field(1.5, ge=0.1, le=10, description="Contour width on the surfaces, output pixels at 96 dpi.")
+        beneath: float = Field(0.0, ge=0, le=50, description="Hatch the surface where a cluster lies within this depth under it (along the view), mm; 0 = off.")
         planes: list[int] = Field(default_factory=list, max_length=PlanesData.MAX_PLANES, description="Indices of the planes drawn on; empty = all.")
 
         @field_validator("thresholds")
@@ -141,7 +144,9 @@ class ActivationContours(Node):
                 sprog = ctx.program("activation", {"SURFACE": True})
                 with ctx.gpu.sampling((0, gbuffer.position, "nearest")):
                     ctx.gpu.uploads.texture3d(stat).use(1)
-                    ctx.gpu.set_uniforms(sprog, **common, t_position=0, u_half_width=p.outline_width * cam.pixel_scale / 2.0)
+                    ctx.gpu.set_uniforms(sprog, **common, t_position=0, u_half_width=p.outline_width * cam.pixel_scale / 2.0,
+                                         u_world_from_clip=cam.gl(np.linalg.inv(cam.view_proj)), u_beneath=float(p.beneath),
+                                         u_fill_spacing=float(p.fill_spacing), u_fill_half_width=p.fill_width * cam.pixel_scale / 2.0)
                     region = gbuffer.region
                     ctx.gpu.draw_fullscreen(sprog, region)
         return {"ink": TextureData(ink, cam, display="ink", region=mask.region),

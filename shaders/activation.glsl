@@ -24,6 +24,9 @@ uniform float u_half_width;          // contour half width, framebuffer px
 uniform float u_dash;                // negative contours' dash length, mm
 #if SURFACE
 uniform sampler2D t_position;        // xyz world, w object id (0 = background)
+uniform float u_beneath;             // depth below the surface searched for clusters, mm; 0 = none
+uniform float u_fill_spacing;        // mm, of the hatching over a cluster beneath
+uniform float u_fill_half_width;     // framebuffer px
 #else
 uniform sampler2D t_mask;            // PlaneMask: 0 = no cut face
 uniform vec3 u_axis_u[6];
@@ -61,13 +64,11 @@ float contours(float value, vec2 g, vec3 world) {
     return ink;
 }
 
-#if !SURFACE
 // coverage of the lines c = i * spacing, c changing by `g` mm per pixel
 float hatch(float c, vec2 g) {
     float d = abs(c - u_fill_spacing * floor(c / u_fill_spacing + 0.5));
     return clamp(u_fill_half_width + 0.5 - d / max(length(g), 1e-9), 0.0, 1.0);
 }
-#endif
 
 void main() {
     vec3 world;
@@ -92,7 +93,28 @@ void main() {
     dy = sy.xyz - world;
     float value = stat(world);
     vec2 g = vec2(stat(world + dx) - value, stat(world + dy) - value);
-    f_ink = contours(value, g, world);
+    float ink = contours(value, g, world);
+    if (u_beneath > 0.0 && u_threshold_count > 0) {
+        // a cluster under the surface (along the view ray, within u_beneath mm): hatched
+        // by world-anchored lines, denser (both diagonals of x+y+z) past the last threshold
+        vec3 o, d;
+        pixel_ray(gl_FragCoord.xy, u_size, o, d);
+        d = normalize(d);
+        float deepest = 0.0;
+        for (int i = 1; i <= 16; ++i) {
+            float v = stat(world + d * (u_beneath * float(i) / 16.0));
+            deepest = u_positive ? max(deepest, v) : deepest;
+            deepest = u_negative ? max(deepest, -v) : deepest;
+        }
+        float here = max(u_positive ? value : 0.0, u_negative ? -value : 0.0);
+        if (deepest >= u_thresholds[0] && here < u_thresholds[0]) {
+            float ca = dot(world, vec3(0.57735027)), cb = dot(world, vec3(0.57735027, -0.57735027, 0.57735027));
+            ink = max(ink, hatch(ca, vec2(dot(dx, vec3(0.57735027)), dot(dy, vec3(0.57735027)))));
+            if (deepest >= u_thresholds[u_threshold_count - 1] && u_threshold_count > 1)
+                ink = max(ink, hatch(cb, vec2(dot(dx, vec3(0.57735027, -0.57735027, 0.57735027)), dot(dy, vec3(0.57735027, -0.57735027, 0.57735027)))));
+        }
+    }
+    f_ink = ink;
 #else
     float code = floor(texelFetch(t_mask, ivec2(gl_FragCoord.xy), 0).r * 255.0 + 0.5);
     if (code < 0.5) discard;

@@ -224,3 +224,31 @@ def test_the_bundled_motor_map_and_its_preset(gl):
     peak_only = np.asarray(g.render(size=(240, 228), ssaa=1))[..., 0]
     assert ((img < 128) & (peak_only >= 128)).sum() > 150
     z.release()
+
+
+def test_a_cluster_beneath_the_surface_hatches_it_above(gl, ball):
+    """A small blob (sigma 3 mm) 8 mm under the ball's surface facing the viewer: with
+    ``beneath`` the surface over it is hatched, nowhere else; without, nothing (its
+    contours never reach the surface)."""
+    camera = testing.camera([ball.bounds], SIZE, VIEW)
+    mesh = testing.run_node(IsoExtract({"threshold": 50.0, "smooth": 0.0}), volume=ball)["mesh"]
+    p = planes(((60.0, 0.0, 0.0), (1.0, 0.0, 0.0)))
+    gb = testing.run_node(GBuffer(), camera=camera, meshes=[mesh], clip=p)["gbuffer"]
+    pos = testing.read(gb.position)[::-1]
+    seen = pos[..., 3] > 0.5
+    radius = np.linalg.norm(pos[seen, :3], axis=1).mean()
+    centre = np.array([-(radius - 8.0), 0.0, 0.0])
+    n = 40
+    aff = np.diag([1.5, 1.5, 1.5, 1.0])
+    aff[:3, 3] = -1.5 * (n - 1) / 2
+    world = np.indices((n, n, n)).reshape(3, -1).T @ aff[:3, :3].T + aff[:3, 3]
+    stat = VolumeData((PEAK * np.exp(-((world - centre) ** 2).sum(1) / (2 * 3.0**2))).reshape(n, n, n).astype(np.float32), aff, "deep")
+    _, _, _, none = draw(ball, stat, p, gbuffer=gb, thresholds=[3.0])
+    _, _, _, over = draw(ball, stat, p, gbuffer=gb, thresholds=[3.0], beneath=15.0, fill_spacing=1.5, fill_width=1.0)
+    assert not none.any()
+    off_axis = np.hypot(pos[..., 1], pos[..., 2])                  # distance of the view ray from the blob
+    level = 3.0 * np.sqrt(2 * np.log(PEAK / 3.0))                  # 4.2 mm: the cluster's radius at z = 3
+    above = seen & (off_axis < level - 1.0)
+    assert above.sum() > 30 and over[above].mean() > 0.15          # lines over the cluster ...
+    assert not over[seen & (off_axis > level + 1.0)].any()         # ... and nowhere else
+    stat.release()
