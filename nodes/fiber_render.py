@@ -180,7 +180,10 @@ class FiberRender(Node):
                 pass
         table = self.style_table(styles, cam)
         shared = bool(len(table)) and bool(np.all(table[:, 1:3] == table[0, 1:3]))
-        prog = ctx.program("fiber", {"SHARED_STYLE": shared, "ORIENTATION": oriented})
+        # per-segment bundles and arc lengths only when the bundles are drawn differently or
+        # a line is patterned (the buffer is 8 bytes a segment, 1.3 s to make for 19 million)
+        per_segment = bool(len(table)) and not (bool(np.all(table == table[0])) and all(st.pattern == "solid" for st in styles))
+        prog = ctx.program("fiber", {"SHARED_STYLE": shared, "ORIENTATION": oriented, "SEGMENT_DATA": per_segment})
         targets = [color, depth_out, orient] if oriented else [color, depth_out]
         with ctx.scratch(size, depth=True) as zbuf, ctx.target(targets, zbuf, clear=(0.0, 0.0, 0.0, 0.0)):
             if streamlines.n_segments:
@@ -198,7 +201,8 @@ class FiberRender(Node):
                 gpu = ctx.gpu.uploads.streamlines(streamlines)   # uploaded once per context
                 gpu.points.bind_to_storage_buffer(0)
                 gpu.segments.bind_to_storage_buffer(1)
-                segment_data(ctx.gpu, streamlines).bind_to_storage_buffer(2)
+                if per_segment:
+                    segment_data(ctx.gpu, streamlines).bind_to_storage_buffer(2)
                 ctx.buffer(table.tobytes()).bind_to_storage_buffer(3)
                 ctx.ctx.enable(moderngl.DEPTH_TEST)
                 ctx.ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
@@ -237,12 +241,19 @@ def segment_data(gpu, lines):
 def segment_arrays(lines, order: np.ndarray, starts: np.ndarray) -> np.ndarray:
     """``(n_segments, 2)`` float32: arc length (mm) at each segment's start along its
     streamline, and its bundle, for segments ``starts`` (`segment_starts(order)`)."""
-    starts = starts.astype(np.int64)
     pts = lines.points
-    seglen = np.linalg.norm((pts[starts + 1] - pts[starts]).astype(np.float64), axis=1) if len(starts) else np.zeros(0)
-    before = np.cumsum(seglen) - seglen                   # along all segments, exclusive
+    step = np.zeros(len(pts), np.float32)               # |p[i + 1] - p[i]|, in memory order
+    if len(pts) > 1:
+        d = pts[1:] - pts[:-1]
+        step[:-1] = np.sqrt(np.einsum("ij,ij->i", d, d))
+        del d
+    seglen = step[starts].astype(np.float64)             # the shuffle's order: one gather
+    del step
+    before = np.cumsum(seglen)                           # (a cumsum casting float32 is 10x slower)
+    before -= seglen                                     # along all segments, exclusive
     counts = np.maximum(lines.lengths[order] - 1, 0).astype(np.int64)
-    first = np.cumsum(counts) - counts                    # each streamline's first segment
-    base = np.repeat(np.append(before, 0.0)[first], counts)
-    bundle = np.repeat(lines.bundle_ids[order], counts)
-    return np.stack([before - base, bundle.astype(np.float64)], 1).astype(np.float32)
+    first = np.cumsum(counts) - counts                   # each streamline's first segment
+    out = np.empty((len(starts), 2), np.float32)
+    out[:, 0] = before - np.repeat(np.append(before, 0.0)[first], counts)
+    out[:, 1] = np.repeat(lines.bundle_ids[order], counts)
+    return out

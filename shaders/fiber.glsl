@@ -9,6 +9,9 @@
 // one pass into one depth buffer, so the halos work between bundles as within one.
 #include "lib/camera.glsl"
 
+#ifndef SEGMENT_DATA
+#define SEGMENT_DATA 1  // bundles differ or a line is patterned: each segment's bundle and arc length
+#endif
 #ifndef ORIENTATION
 #define ORIENTATION 0   // some bundle is coloured by orientation: a third target takes its colour
 #endif
@@ -26,7 +29,9 @@
 #if defined VERTEX_SHADER
 layout(std430, binding = 0) readonly buffer Points { float pts[]; };     // xyz, tightly packed
 layout(std430, binding = 1) readonly buffer Segments { uint seg[]; };    // first point of each segment
+#if SEGMENT_DATA
 layout(std430, binding = 2) readonly buffer SegmentData { float segdata[]; };  // arc length at the start (mm), bundle
+#endif
 layout(std430, binding = 3) readonly buffer Styles { float style[]; };   // 8 floats a bundle
 uniform float u_near;
 uniform float u_far;
@@ -57,7 +62,11 @@ void main() {
     int corner = CORNERS[gl_VertexID % 6];
 #endif
     uint i0 = seg[k];
+#if SEGMENT_DATA
     uint b = uint(segdata[2u * k + 1u]);
+#else
+    uint b = 0u;    // one style for every bundle, solid
+#endif
     uint s0 = 8u * b;
     vec3 pa = point(i0), pb = point(i0 + 1u);
     vec4 ea = u_view * vec4(pa, 1.0);
@@ -84,7 +93,11 @@ void main() {
     // the arc length (mm) along the line, carried on past its ends where the strip reaches
     float seg_mm = distance(pa, pb);
     float past = len > 1e-6 ? 0.5 * hw * seg_mm / len : 0.0;
+#if SEGMENT_DATA
     v_arc = segdata[2u * k] + (at_b ? seg_mm + past : -past);
+#else
+    v_arc = 0.0;
+#endif
     v_style = vec4(style[s0 + ST_CORE], style[s0 + ST_HALO], style[s0 + ST_GRAY], style[s0 + ST_PATTERN]);
 #if ORIENTATION
     vec3 dir = pb - pa;

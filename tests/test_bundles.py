@@ -288,3 +288,22 @@ def test_inkgraph_validate_finds_a_style_of_an_unknown_bundle(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["error: node 'f' (FiberRender): parameter 'bundles': no bundle 'arcuate' in the streamlines "
                    "(bundles: 'af_l', 'cc_forceps_major', 'cst_r')"]
+
+
+def test_per_segment_data_is_uploaded_only_when_bundles_are_drawn_differently(gl):
+    """One style for all (the default): the segments' bundles and arc lengths are not made
+    (8 bytes a segment); a patterned or per-bundle style uploads them once."""
+    def uploads(params, s):
+        before = gl.uploads.uploads
+        img, _ = _render(FiberRender(params), s)
+        return gl.uploads.uploads - before, img["fibers"]
+
+    two = bundled([_vertical(-20), _vertical(20)], [0, 1], ("a", "b"))
+    n, same = uploads({"width": 4}, two)
+    assert n == 1                                                        # the streamlines alone
+    n, alike = uploads({"width": 4, "bundles": {"a": {"width": 4}}}, two)  # a style that changes nothing
+    assert n == 0 and np.array_equal(alike, same)
+    n, _ = uploads({"width": 4, "bundles": {"a": {"width": 6}}}, two)
+    assert n == 1                                                        # now the segment data
+    n, _ = uploads({"width": 4, "pattern": "dashed"}, two)
+    assert n == 0                                                        # made once per value

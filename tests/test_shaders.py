@@ -63,7 +63,7 @@ def variants() -> dict[str, dict[str, tuple]]:
         "resolve": {"FACTOR": tuple(s for s in _bounds(RenderSettings, "ssaa") if s > 1)},
         # a print Composite makes each ssaa x ssaa block black or white (ssaa 1 needs no pass)
         "composite_print": {"FACTOR": tuple(s for s in _bounds(RenderSettings, "ssaa") if s > 1)},
-        "annotate": {}, "composite_fibers": {}, "fiber": {"SHARED_STYLE": BOOL, "ORIENTATION": BOOL}, "gbuffer": {}, "marching_cubes": {}, "plane_mask": {},
+        "annotate": {}, "composite_fibers": {}, "fiber": {"SHARED_STYLE": BOOL, "ORIENTATION": BOOL, "SEGMENT_DATA": BOOL}, "gbuffer": {}, "marching_cubes": {}, "plane_mask": {},
         "ssao_denoise": {}, "stipple": {}, "plane_slice": {},
         "plane_grid": {"COORDS": BOOL},
         "activation": {"SURFACE": BOOL},
