@@ -162,6 +162,9 @@ class HatchLayer(Node):
                 u_dark_gain=p.dark_gain,
                 u_objects=mask.tobytes(),
                 u_hysteresis=p.hysteresis if guided and strokes else 0.0,
+                # a supersampled frame is resolved: there, area coverage (not all or
+                # nothing per framebuffer pixel) keeps thin lines whole at output size
+                u_smooth=1.0 if ctx.frame.ssaa > 1 else 0.0,
             )
             # background and unselected objects get no ink: only the selected objects' region is shaded
             ctx.gpu.draw_fullscreen(prog, region)

@@ -66,6 +66,7 @@ uniform float u_step;
 uniform float u_dark;
 uniform float u_dark_gain;
 uniform float u_hysteresis;     // half-width of the occlusion band of the stroke pass
+uniform float u_smooth;         // 1: ink is the line's area in each pixel (supersampled frames); 0: all or nothing
 uniform uint u_objects[8];      // 256-bit mask of object ids to hatch
 in vec2 v_uv;
 layout(location = 0) out float f_ink;
@@ -98,6 +99,30 @@ float distance_to_origin(vec3 p, vec3 n) {
     d += u_wobble * ink_noise(p / u_wobble_scale);
 #endif
     return d + u_offset;
+}
+
+// How much of its width line `band` of layer k has at p: 1, less at a growing line's
+// tapered ends, 0 where it is not drawn.
+float line_gate(int k, float band, vec3 p) {
+#if OCTAVES
+    // odd planes (the half-spacing family): line m has rank bitreverse(m) in [0, 1)
+    // and grows over u_blend in [rank (1 - eps), rank (1 - eps) + eps]; it is drawn
+    // along a fraction `grown` of each u_grow of world length, from its own phase
+    if (mod(band, 2.0) != 0.0) {
+        int m = int(floor(band * 0.5));
+        float rank = float(bitfieldReverse(uint(m)) >> 24u) / 256.0;
+        float grown = clamp((u_blend - rank * (1.0 - GROW_EPS)) / GROW_EPS, 0.0, 1.0);
+        if (grown < 1.0) {
+            vec3 n0 = u_normals[k];
+            vec3 e = abs(n0.x) < 0.6 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
+            vec3 along = normalize(cross(n0, e));
+            float t = fract(dot(p, along) / u_grow + ink_hash(vec3(float(k) * 7.0 + 0.5, float(m), 3.0)));
+            float to_end = min(t, grown - t) * u_grow;     // mm to the nearer end
+            return t < grown ? clamp(to_end / u_grow_taper, 0.0, 1.0) : 0.0;
+        }
+    }
+#endif
+    return 1.0;
 }
 
 void main() {
@@ -149,7 +174,7 @@ void main() {
     // (locally linear on one surface): a neighbour at offset o has d_p + g.o, so one of
     // the 8 at radius r lies below d_c iff (d_p - d_c) < r * max_j(-g.dir_j).  Written
     // as straight-line code: a software rasteriser runs every branch of a SIMD block.
-    bool hit = false;
+    float coverage = 0.0;
     float r = u_radius / REACH * widen;
     float state[4] = float[4](0.0, 0.0, 0.0, 0.0);
     for (int k = 0; k < LAYERS; ++k) {
@@ -166,37 +191,35 @@ void main() {
         vec3 n = u_normals[k];
         float dist = distance_to_origin(c.xyz, n);
         float band = floor(dist / unit);
-        float taper = 1.0;
-#if OCTAVES
-        // odd planes (the half-spacing family): line m has rank bitreverse(m) in [0, 1)
-        // and grows over u_blend in [rank (1 - eps), rank (1 - eps) + eps]; it is drawn
-        // along a fraction `grown` of each u_grow of world length, from its own phase
-        if (mod(band, 2.0) != 0.0) {
-            int m = int(floor(band * 0.5));
-            float rank = float(bitfieldReverse(uint(m)) >> 24u) / 256.0;
-            float grown = clamp((u_blend - rank * (1.0 - GROW_EPS)) / GROW_EPS, 0.0, 1.0);
-            if (grown < 1.0) {
-                vec3 n0 = u_normals[k];
-                vec3 e = abs(n0.x) < 0.6 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
-                vec3 along = normalize(cross(n0, e));
-                float t = fract(dot(c.xyz, along) / u_grow + ink_hash(vec3(float(k) * 7.0 + 0.5, float(m), 3.0)));
-                float to_end = min(t, grown - t) * u_grow;     // mm to the nearer end
-                on = on && t < grown;
-                taper = clamp(to_end / u_grow_taper, 0.0, 1.0);
-            }
-        }
-#endif
         vec2 g = vec2(distance_to_origin(c.xyz + dx, n) - dist, distance_to_origin(c.xyz + dy, n) - dist);
         vec2 a = abs(g);   // max over the 8 directions of -g.dir, in closed form:
         float reach = max(max(a.x, a.y), (a.x + a.y) * 0.70710678);
-#if AO_GUIDED
-        taper *= lift;
+#if !AO_GUIDED
+        float lift = 1.0;
 #endif
-        bool below = dist - band * unit < r * taper * reach;
-        hit = hit || (on && below);
-        state[k] = on && below ? sure : 0.0;
+        float s = dist - band * unit;
+        float len = length(g);
+        float w0 = on ? line_gate(k, band, c.xyz) * lift : 0.0;
+        float cover;
+        if (u_smooth > 0.0 && len > 1e-12) {
+            // Supersampled: the line of plane `band` covers [0, w) px above it across
+            // the line (w its width there), the pixel (1 px across) [e - 1/2, e + 1/2],
+            // e its distance above the plane: the ink is their overlap, so after the
+            // resolve each output pixel has the line's exact area and a thin line no
+            // longer falls apart into dashes where it straddles two output pixels at
+            // half coverage each.  The next plane's line may reach down into the pixel.
+            float w1 = on ? line_gate(k, band + 1.0, c.xyz) * lift : 0.0;
+            float width = r * reach / len;     // px across the line at full width
+            float e0 = s / len, e1 = (s - unit) / len;
+            cover = max(clamp(min(e0 + 0.5, w0 * width) - max(e0 - 0.5, 0.0), 0.0, 1.0),
+                        clamp(min(e1 + 0.5, w1 * width) - max(e1 - 0.5, 0.0), 0.0, 1.0));
+        } else {
+            cover = s < r * w0 * reach ? 1.0 : 0.0;
+        }
+        coverage = max(coverage, cover);
+        state[k] = cover > 0.0 ? sure : 0.0;
     }
-    f_ink = hit ? ink : 0.0;
+    f_ink = coverage * ink;
     f_state = vec4(state[0], state[1], state[2], state[3]);
 }
 #endif

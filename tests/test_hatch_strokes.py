@@ -168,3 +168,29 @@ def test_the_wobble_is_the_same_at_every_zoom_and_view(gl):
     _, cam_b, _ = _wobbly(3.7, azimuth=40.0)
     assert node.reference_spacing_mm(cam_a) == pytest.approx(node.reference_spacing_mm(cam_b))
     assert node.reference_spacing_mm(cam_a) == pytest.approx(8 / cam_a.px_per_mm, rel=0.06)   # the spacing at zoom 1
+
+
+def test_supersampled_thin_lines_stay_whole_at_output_size(write_graph):
+    """At ssaa 2 a 1.25 px line is 2.5 framebuffer pixels wide; drawn all or nothing per
+    framebuffer pixel, where it straddles two output rows each got exactly half and
+    the line fell apart into dashes at a 50 % threshold.  With each pixel's area
+    coverage the resolved line has its full area and stays one stroke."""
+    import inkgraph
+    from conftest import ball_graph
+
+    doc = ball_graph()
+    for n in doc["nodes"]:
+        if n["id"] == "hatch":
+            n["params"].update({"ao_guided": False, "directions": [[0, 0, 1]], "spacing": 8, "width": 1.25})
+    doc["view"] = {"azimuth": 0.0, "elevation": 0.0, "zoom": 1.0}
+    doc["settings"] = {"size": [240, 240], "ssaa": 2}
+    img = np.asarray(inkgraph.load(write_graph(doc)).render())[..., 0]
+    ink = img < 128
+    ys, xs = np.nonzero(img < 255)                       # the ball: the extent of its lines
+    yy, xx = np.mgrid[: img.shape[0], : img.shape[1]]
+    radius = max(np.ptp(ys), np.ptp(xs)) / 2
+    inner = np.hypot(yy - (ys.max() + ys.min()) / 2, xx - (xs.max() + xs.min()) / 2) < 0.8 * radius
+    per_1000, ends, length = line_ends_per_1000px(ink, inner)
+    assert length > 600
+    assert per_1000 <= 1.0, (ends, length)
+    assert crumb_fraction(ink) < 0.005, crumb_fraction(ink)
