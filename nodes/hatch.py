@@ -48,8 +48,14 @@ class HatchLayer(Node):
     each further (cross-hatching) layer ``step`` darker, and below ``dark`` the lines
     widen until they merge (paper Fig. 6).  ``width`` and ``spacing`` are in output
     pixels, and the spacing adapts to the zoom so the tone stays the same: with
-    ``zoom_adapt='octaves'`` lines stay put on the surface and new ones grow in
-    between as one zooms in (paper Fig. 4).
+    ``zoom_adapt='octaves'`` lines stay put on the surface and whole new ones grow in
+    between, one after another, as one zooms in (paper Fig. 4).
+
+    Lines are drawn as a pen would: a line the occlusion selects keeps going while the
+    occlusion stays within ``hysteresis`` of the threshold, strokes shorter than
+    ``min_length`` widths are not drawn (a pass over each layer's connected line
+    pixels, `_strokes`), ends may taper (``taper``) and the ``wobble`` is a warp fixed
+    to the surface.
     """
 
     category = "Stylisation"

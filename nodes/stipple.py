@@ -265,6 +265,9 @@ class Stipple(Node):
     in keeps every dot where it is on the plane and adds new ones between them.  On
     the GPU, each dot is drawn only where the mask holds its plane's gray id (the
     paper's stencil test).  The same ``seed`` gives the same dots every run.
+    ``anchoring='plane'`` places the dots in the cutting plane itself rather than on
+    the paper's screen-parallel plane, so they stay on the gray matter as the view turns
+    (`inkgraph animate` turntables use it unless the graph says otherwise).
     """
 
     category = "Stylisation"
