@@ -16,6 +16,8 @@ the view-independent nodes cached (the work a figure of a new view costs):
 ``streamlines``  the graph's StreamlinesSource replaced by N synthetic streamlines
              (benchmarks/make_tractogram.py): the SVG written, its size and whether
              it parses; 0 skips it;
+``plotter``  the ``--plotter`` SVG of the figure (when vpype is installed): pen-up travel
+             in figure pixels before and after vpype's linemerge and linesort;
 ``presets``  the match for every preset at half SIZE (slow; --presets 0 skips it).
 
 Targets: svg and pdf cold <= 3 x raster cold, SVG <= 20 MB, PDF <= 10 MB.  One JSON line each.
@@ -127,11 +129,28 @@ def main() -> int:
 
     from inkgraph.vector.check import compare_to_raster, rasterize_svg
 
+    from inkgraph.output import render_to_file
+
     m = compare_to_raster(rasterize_svg(paths["svg"], req.size), np.asarray(Image.open(paths["png"]).convert("L")))
     emit(kind="match", graph=gpath, **{k: round(v, 4) if isinstance(v, float) else v for k, v in m.items()},
          ok=bool(m["blocks_within"] >= 0.9 and m["vector_near"] >= 0.85 and m["raster_near"] >= 0.85))
     emit(kind="targets", svg_time_ok=times["svg"] <= 3 * times["png"], pdf_time_ok=times["pdf"] <= 3 * times["png"],
          svg_size_ok=sizes["svg"] <= 20e6, pdf_size_ok=sizes["pdf"] <= 10e6)
+
+    try:
+        import vpype  # noqa: F401
+    except ImportError:
+        emit(kind="plotter", skipped="vpype is not installed (pip install 'inkgraph[plotter]')")
+    else:
+        from inkgraph.vector import collect_strokes, simplified
+        from inkgraph.vector.plotter import write_plotter_svg
+
+        render_to_file(ex, req, paths["png"])          # the frame whose buffers the marks read
+        strokes = simplified(collect_strokes(ex, req))
+        t = time.perf_counter()
+        travel = write_plotter_svg(out / "figure_plotter.svg", strokes)
+        emit(kind="plotter", graph=gpath, seconds=round(time.perf_counter() - t, 2),
+             bytes=(out / "figure_plotter.svg").stat().st_size, **{k: round(v, 1) for k, v in travel.items()})
 
     if n_lines:
         from make_tractogram import make_tractogram

@@ -125,6 +125,9 @@ def _cmd_render(args) -> int:
         from .montage import parse_views
 
         views = parse_views(graph.settings.views)
+    elif views is None and graph.settings.views:
+        warnings.warn(f"{args.graph}: settings.views {graph.settings.views!r} (a montage) is not drawn in vector output: "
+                      "the file holds the graph's own view", InkgraphWarning)
     graph.check()
     from .executor import Executor
     from .output import render_to_file

@@ -182,3 +182,11 @@ def test_a_node_without_marks_hands_on_its_inputs_marks_with_a_warning(capsys, t
     assert "warning: node 'annotate' (Annotate) has no vector marks" in err
     text = svg.read_text()
     assert 'id="fibers"' in text and 'id="hatch"' in text
+
+
+def test_a_montage_preset_in_vector_output_is_its_own_view_with_a_warning(capsys, tmp_path):
+    svg = tmp_path / "m.svg"
+    code, _, err = run(capsys, "render", "fig_montage", "-o", svg, "--size", "96x90")
+    assert code == 0, err
+    assert "settings.views 'lateral,posterior,superior' (a montage) is not drawn in vector output" in err
+    assert 'viewBox="0 0 96 90"' in svg.read_text()
