@@ -48,7 +48,9 @@ class PlaneGrid(Node):
     millimetres along the plane (labels then give mm from that point).  The lines are
     ``width`` output pixels wide, anti-aliased, thinner than the stipples' dots by
     default so they do not fight them; every ``label_every``-th line is labelled at its
-    lower or left end (Pillow's FreeType text, ``font_size`` output pixels).
+    lower or left end (Pillow's FreeType text, ``font_size`` output pixels).  In print
+    style, where each output pixel is made all ink or all paper, a line below one output
+    pixel breaks up: use ``width`` 1 and ``font_size`` 11 or more there.
     """
 
     category = "Stylisation"
