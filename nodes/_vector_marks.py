@@ -13,6 +13,7 @@ the same marks as its node's raster pass, from the same inputs and buffers:
 from __future__ import annotations
 
 import dataclasses
+import types
 
 import numpy as np
 
@@ -50,8 +51,8 @@ def composite_marks(node, gpu, port, inputs, outputs, marks_of, **context):
         groups += marks_of(fibers, surface_depth=surface)
     ink = node.context_ink()
     paper = np.asarray(p.paper, float)
-    if p.style == "print":   # pure black and white: a graded mask's light bands go, the rest is ink
-        groups = [g for g in groups if g.coverage >= 0.5]
+    if p.style == "print":   # pure black and white: fibers and a graded mask's dark bands are ink, light bands go
+        groups = [g for g in groups if g.coverage >= 0.5 or g.paint == "fiber_ink"]
         for g in groups:
             g.coverage = 1.0
     for g in groups:
@@ -128,46 +129,68 @@ def fiber_marks(node, gpu, port, inputs, outputs, marks_of, surface_depth=None, 
     i0 = i0[~last[i0]]
     ok = vis[i0] & vis[i0 + 1]
     seg_depth = 0.5 * (depth[i0] + depth[i0 + 1])
+    # each bundle's style (FiberRender.styles: width, core, halo, gray by bundle and emphasis)
+    styles = _styles(node, sl)
+    if len(styles) > 1 and sl.bundle is not None:
+        seg_style = np.repeat(np.asarray(sl.bundle, np.int64), lengths)[i0]
+    else:
+        seg_style = np.zeros(len(i0), np.int64)
     near, far = cam.near, cam.far
     tiers = HALO_TIERS
-    slab_mm = p.halo_depth / tiers if p.halo_depth > 0 else (far - near + 1.0)
+    halo_mm = max(st.halo_depth for st in styles)
+    slab_mm = halo_mm / tiers if halo_mm > 0 else (far - near + 1.0)
     slab = np.floor((seg_depth - near) / slab_mm).astype(np.int64)
-    i0, slab = i0[ok], slab[ok]
+    i0, slab, seg_style = i0[ok], slab[ok], seg_style[ok]
     if not len(i0):
         return []
-    # runs: consecutive segments of one streamline in one slab
+    # runs: consecutive segments of one streamline in one slab (one streamline, one bundle)
     brk = np.ones(len(i0), bool)
     brk[1:] = (i0[1:] != i0[:-1] + 1) | (slab[1:] != slab[:-1])
     run_first = i0[brk]
     run_last = np.append(i0[np.flatnonzero(brk)[1:] - 1], i0[-1]) + 1
-    run_slab = slab[brk]
+    run_slab, run_style = slab[brk], seg_style[brk]
     slabs = np.unique(run_slab)[::-1]   # far to near
-    lines, width = {}, {}
-    for s in slabs:
-        sel = np.flatnonzero(run_slab == s)
-        # one geometry per slab, shared by its core and its halos (a writer may store it once)
-        lines[s] = StrokeGroup.from_polylines("", "lines", [xy[a : b + 1] for a, b in zip(run_first[sel], run_last[sel])], 1.0)
-        d = near + (s + 0.5) * slab_mm
+    lines, width, in_slab = {}, {}, {}
+    for sb in slabs:
+        in_slab[sb] = []
+        d = near + (sb + 0.5) * slab_mm
         cue = 1.0 - p.depth_cue * min(max((d - near) / max(far - near, 1e-6), 0.0), 1.0)
-        width[s] = p.width * cam.pixel_scale * cue
-    halos = p.halo_depth > 0 and p.core < 1
+        for j in np.unique(run_style[run_slab == sb]):
+            sel = np.flatnonzero((run_slab == sb) & (run_style == j))
+            # one geometry per slab and style, shared by its core and its halos (a writer may store it once)
+            lines[sb, j] = StrokeGroup.from_polylines("", "lines", [xy[a : b + 1] for a, b in zip(run_first[sel], run_last[sel])], 1.0)
+            width[sb, j] = styles[j].width * cam.pixel_scale * cue
+            in_slab[sb].append(int(j))
     groups = []
     emitted = set()
-    for s in slabs:
-        d = near + (s + 0.5) * slab_mm
-        if halos:
-            # slab t's halo at tier m is as wide as the raster's gap in lines m slabs behind
-            # it (m = tiers: the whole strip); it must cover the slabs from t + m back, all
-            # painted by now, and none nearer: it is due before the first slab s < t + m
-            for t in slabs[(slabs <= s) & (slabs > s - tiers)][::-1]:
+    for sb in slabs:
+        d = near + (sb + 0.5) * slab_mm
+        # slab t's halo at tier m is as wide as the raster's gap in lines m slabs behind it
+        # (m = tiers: the whole strip); it must cover the slabs from t + m back, all painted
+        # by now, and none nearer: it is due before the first slab s < t + m
+        for t in slabs[(slabs <= sb) & (slabs > sb - tiers)][::-1]:
+            for j in in_slab[t]:
+                st = styles[j]
+                if st.halo_depth <= 0 or st.core >= 1:
+                    continue
                 for m in range(tiers, 0, -1):
-                    if t + m > s and (t, m) not in emitted:
-                        emitted.add((t, m))
-                        gap = p.core + (1.0 - p.core) * m / tiers
-                        groups.append(dataclasses.replace(lines[t], width=width[t] * gap, paint="paper",
+                    if t + m > sb and (t, j, m) not in emitted:
+                        emitted.add((t, j, m))
+                        gap = st.core + (1.0 - st.core) * min(1.0, m * slab_mm / st.halo_depth)
+                        groups.append(dataclasses.replace(lines[t, j], width=width[t, j] * gap, paint="paper",
                                                           depth=near + (t + 0.5) * slab_mm))
-        groups.append(dataclasses.replace(lines[s], width=width[s] * p.core, paint="fiber_ink", depth=d))
+        for j in in_slab[sb]:
+            groups.append(dataclasses.replace(lines[sb, j], width=width[sb, j] * styles[j].core, paint="fiber_ink", depth=d,
+                                              coverage=1.0 - styles[j].gray))
     return groups
+
+
+def _styles(node, sl):
+    """The style of each bundle (`FiberRender.styles`), or the node's own for all."""
+    if hasattr(node, "styles") and sl.bundle is not None:
+        return node.styles(sl.names)
+    p = node.params
+    return [types.SimpleNamespace(width=p.width, core=p.core, halo_depth=p.halo_depth, gray=getattr(p, "gray", 0.0))]
 
 
 # --------------------------------------------------------------------- Stipple

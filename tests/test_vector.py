@@ -190,3 +190,26 @@ def test_a_montage_preset_in_vector_output_is_its_own_view_with_a_warning(capsys
     assert code == 0, err
     assert "settings.views 'lateral,posterior,superior' (a montage) is not drawn in vector output" in err
     assert 'viewBox="0 0 96 90"' in svg.read_text()
+
+
+def test_a_context_bundle_is_drawn_thinner_lighter_and_without_halos(gl):
+    from inkgraph.nodes._vector_marks import fiber_marks
+    from inkgraph.values import StreamlinesData
+
+    t = np.linspace(-40, 40, 41)
+    a = np.stack([np.zeros_like(t), t, np.zeros_like(t)], 1)
+    b = a + [0.0, 0.0, 20.0]
+    s = StreamlinesData(np.concatenate([a, b]).astype(np.float32), np.array([0, 41]), np.array([41, 41]),
+                        bundle=np.array([0, 1], np.int32), bundle_names=("focus", "ctx"))
+    cam = testing.camera([s.bounds], (160, 160), {"projection": "orthographic"})
+    node = FiberRender({"width": 6, "core": 0.5, "halo_depth": 6.0, "depth_cue": 0, "context_gray": 0.55,
+                        "bundles": {"ctx": {"emphasis": "context"}}})
+    out = testing.run_node(node, camera=cam, streamlines=s)
+    groups = fiber_marks(node, gl, "fibers", {"streamlines": s}, out, None)
+    cores = [g for g in groups if g.paint == "fiber_ink"]
+    halos = [g for g in groups if g.paint == "paper"]
+    by_y = {round(float(g.points[:, 1].mean())): g for g in cores}
+    focus, ctx = by_y[max(by_y)], by_y[min(by_y)]          # the context bundle lies higher (smaller y)
+    assert focus.width == pytest.approx(3.0) and focus.coverage == 1.0
+    assert ctx.width == pytest.approx(6 * 0.5 * 0.75) and ctx.coverage == pytest.approx(0.45)
+    assert halos and all(h.points is focus.points for h in halos)   # only the focus bundle has halos
