@@ -24,8 +24,9 @@ Sections (full size; ``--quick`` sizes in brackets):
                 targets 300 fps at 935x888 on an H100-class GPU.
 ``quality``     fig01 and fig06 at 935x888 [160x152]: the mean absolute gray
                 difference (0-1, gray = mean of R, G, B) of the preset's default
-                render to a 4x4-supersampled render of the same graph; the issue's
-                limits are 1.15 x 0.0132 (fig01) and 1.15 x 0.0101 (fig06).
+                render to a 4x4-supersampled render of the same graph, and of its 2x2
+                render (fig06's preset renders at ssaa 1); the issue's limits are
+                1.15 x 0.0132 (fig01) and 1.15 x 0.0101 (fig06), its 2x2 figures.
 ``print``       fig11b_print 2048x2048 [128x128] at its ssaa, the TIFF written, with
                 the view-independent nodes cached, against the bare (2x) G-buffer
                 pass with an RGBA8 read-back (target <= 3x).
@@ -165,11 +166,13 @@ def section_quality(c: dict) -> dict:
         graph = inkgraph.load(_preset(name))
         ex = Executor(graph)
         default = ex.render_array(FrameRequest.make(graph, size=size))
-        ref = ex.render_array(FrameRequest.make(graph, size=size, ssaa=4))
+        ref = _gray(ex.render_array(FrameRequest.make(graph, size=size, ssaa=4)))
+        two = default if graph.settings.ssaa == 2 else ex.render_array(FrameRequest.make(graph, size=size, ssaa=2))
         ex.release()
-        diff = float(np.abs(_gray(default) - _gray(ref)).mean())
+        diff = float(np.abs(_gray(default) - ref).mean())
         out[name] = {"ssaa": graph.settings.ssaa, "mean_abs_gray_diff": diff, "limit": limit,
-                     "met": diff <= limit if tuple(size) == (935, 888) else None}
+                     "met": diff <= limit if tuple(size) == (935, 888) else None,
+                     "ssaa2_mean_abs_gray_diff": float(np.abs(_gray(two) - ref).mean())}
     return out
 
 

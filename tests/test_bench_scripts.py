@@ -176,6 +176,7 @@ def test_gpu_suite_quick_prints_one_document_with_every_measurement():
         q = s["quality"][name]
         # the default (2x2) render is close to the 4x4 one, but not the same image
         assert 0 < q["mean_abs_gray_diff"] < 0.1 and q["met"] is None  # limits hold at 935x888 only
+        assert 0 < q["ssaa2_mean_abs_gray_diff"] < 0.1
     p = s["print"]
     assert p["bare_gbuffer"] == [256, 256] and p["ratio"] == pytest.approx(p["print_warm_s"] / p["bare_s"])
     assert p["file_bytes"] > 0
