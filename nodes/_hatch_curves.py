@@ -203,6 +203,7 @@ def hatch_curves(params, camera, position: np.ndarray, ao: np.ndarray | None = N
     min_px = min_length * r
     growth = _growth(blend)
     lines: dict[int, list[np.ndarray]] = {}
+    fills: list[np.ndarray] = []
     for k, d in enumerate(p.directions):
         n = (np.asarray(d, np.float64) / np.linalg.norm(d)).astype(np.float32)
         mask = valid.copy()
@@ -219,7 +220,15 @@ def hatch_curves(params, camera, position: np.ndarray, ao: np.ndarray | None = N
         jump = np.zeros((H, W), bool)
         jump[:, :-1] |= np.abs(level[:, 1:] - level[:, :-1]) > JUMP
         jump[:-1, :] |= np.abs(level[1:, :] - level[:-1, :]) > JUMP
-        mask &= ~jump
+        # where the lines lie closer than their width (a steep surface towards its rim, an
+        # occlusion edge) the raster's bands merge into solid ink: that region is a fill
+        step = np.zeros((H, W))
+        step[:, :-1] = np.abs(level[:, 1:] - level[:, :-1])
+        step[:-1, :] = np.maximum(step[:-1, :], np.abs(level[1:, :] - level[:-1, :]))
+        dense = mask & (step * r >= 1.0)
+        if dense.sum() >= 4:
+            fills.extend(_dense_outlines(dense))
+        mask &= ~jump & ~dense
         gr, gc = np.gradient(level)
         wave = np.sin(np.pi * level)   # zero exactly where a plane of the family passes
         contours = [c for c in find_contours(wave, 0.0, mask=mask) if len(c) >= 2]
@@ -262,5 +271,16 @@ def hatch_curves(params, camera, position: np.ndarray, ao: np.ndarray | None = N
             # a piece of a wider class starts where the narrower one ends: join them
             a0 = a - 1 if a > 0 and which[a - 1] == which[a] and keep[a - 1] else a
             lines.setdefault(int(wclass[a]), []).append(np.stack([rc[a0:b, 1] + 0.5, rc[a0:b, 0] + 0.5], axis=1))
-    return [StrokeGroup.from_polylines("hatch", "lines", lines[c], r * (1.0 + c * WIDEN_STEP), paint="ink")
-            for c in sorted(lines)]
+    groups = [StrokeGroup.from_polylines("hatch", "lines", lines[c], r * (1.0 + c * WIDEN_STEP), paint="ink")
+              for c in sorted(lines)]
+    if fills:
+        groups.append(StrokeGroup.from_polylines("hatch", "fills", fills, 0.0, paint="ink"))
+    return groups
+
+
+def _dense_outlines(on: np.ndarray) -> list[np.ndarray]:
+    """The outlines of a boolean pixel region, ``(M, 2)`` (x, y) loops along pixel edges' midpoints."""
+    from skimage.measure import find_contours
+
+    padded = np.pad(on.astype(np.float32), 1)
+    return [np.stack([c[:, 1] - 0.5, c[:, 0] - 0.5], axis=1) for c in find_contours(padded, 0.5)]

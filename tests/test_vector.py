@@ -213,3 +213,38 @@ def test_a_context_bundle_is_drawn_thinner_lighter_and_without_halos(gl):
     assert focus.width == pytest.approx(3.0) and focus.coverage == 1.0
     assert ctx.width == pytest.approx(6 * 0.5 * 0.75) and ctx.coverage == pytest.approx(0.45)
     assert halos and all(h.points is focus.points for h in halos)   # only the focus bundle has halos
+
+
+def test_the_cli_writes_a_pdf_page_and_a_plotter_svg_of_a_hatched_ball(capsys, write_graph, tmp_path):
+    g = write_graph(ball_graph())
+    pdf, plot, png = tmp_path / "ball.pdf", tmp_path / "ball.svg", tmp_path / "ball.png"
+    for out, extra in ((pdf, ["--dpi", "192"]), (png, ["--dpi", "192"])):
+        code, _, err = run(capsys, "render", g, "-o", out, "--size", "160x128", *extra)
+        assert code == 0, err
+    data = pdf.read_bytes()
+    assert data.startswith(b"%PDF-") and b"/Image" not in data
+    assert re.search(rb"/MediaBox \[ ?0 0 60 48 ?\]", data)   # 160 x 128 px at 192 dpi: 60 x 48 pt
+    pytest.importorskip("vpype")
+    code, _, err = run(capsys, "render", g, "-o", plot, "--size", "160x128", "--plotter")
+    assert code == 0, err
+    text = plot.read_text()
+    assert 'inkscape:label="pen 1 (#000000)"' in text and "<image" not in text and "fill=\"#" not in text
+    # the pen (1 px) draws the hatching where the raster has it
+    from scipy import ndimage
+
+    assert run(capsys, "render", g, "-o", png, "--size", "160x128")[0] == 0
+    raster_ink = np.asarray(Image.open(png).convert("L")) < 128
+    drawn = rasterize_svg(text.encode(), (160, 128)) < 200
+    near = ndimage.distance_transform_edt(~raster_ink)[drawn] <= 2
+    assert drawn.sum() > 200 and near.mean() >= 0.85, (drawn.sum(), near.mean())
+
+
+def test_the_hatched_balls_rim_where_lines_merge_is_ink_in_the_svg_too(capsys, write_graph, tmp_path):
+    g = write_graph(ball_graph())
+    svg, png = tmp_path / "ball.svg", tmp_path / "ball.png"
+    for out in (svg, png):
+        assert run(capsys, "render", g, "-o", out, "--size", "160x128")[0] == 0
+    m = compare_to_raster(rasterize_svg(svg, (160, 128)), np.asarray(Image.open(png).convert("L")))
+    # towards the rim the lines lie closer than their width and merge: without that region as a
+    # fill only a third of the raster's ink had vector ink near it
+    assert m["blocks_within"] >= 0.9 and m["vector_near"] >= 0.85 and m["raster_near"] >= 0.85, m

@@ -19,7 +19,8 @@ def rasterize_svg(svg: str | bytes | Path, size: tuple[int, int]) -> np.ndarray:
     from PIL import Image
 
     kw = {"url": str(svg)} if isinstance(svg, Path) else {"bytestring": svg.encode() if isinstance(svg, str) else svg}
-    png = cairosvg.svg2png(output_width=size[0], output_height=size[1], **kw)
+    # on white paper: a plotter file has no paper rectangle of its own
+    png = cairosvg.svg2png(output_width=size[0], output_height=size[1], background_color="white", **kw)
     return np.asarray(Image.open(io.BytesIO(png)).convert("L"))
 
 
