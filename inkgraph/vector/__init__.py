@@ -19,6 +19,8 @@ __all__ = ["VECTOR_WRITERS", "write_vector", "is_vector_path", "collect_strokes"
 
 #: Polylines are simplified within this many output pixels before they are written.
 SIMPLIFY_PX = 0.25
+#: Filled outlines (traced along a mask's pixels) within this many.
+FILL_SIMPLIFY_PX = 0.3
 
 
 def _svg(path, strokes):
@@ -43,15 +45,18 @@ def is_vector_path(path: str | Path) -> bool:
 
 
 def simplified(strokes: StrokesData, tolerance: float = SIMPLIFY_PX) -> StrokesData:
-    """``strokes`` with each polyline (not outlines or dots) simplified within ``tolerance``."""
+    """``strokes`` with each polyline simplified within ``tolerance``, each filled outline
+    within `FILL_SIMPLIFY_PX` (dots are kept)."""
     import dataclasses
 
     groups, done = [], {}
     for g in strokes.groups:
-        if g.kind == "lines" and len(g.points):
+        if g.kind in ("lines", "fills") and len(g.points):
             key = (id(g.points), id(g.offsets))   # groups sharing a geometry keep sharing it
             if key not in done:
-                done[key] = simplify_polylines(g.points, g.offsets, tolerance)
+                # outlines of pixel masks are staircases: a little more tolerance drops their steps
+                tol = tolerance if g.kind == "lines" else max(tolerance, FILL_SIMPLIFY_PX)
+                done[key] = simplify_polylines(g.points, g.offsets, tol)
             pts, off = done[key]
             g = dataclasses.replace(g, points=pts, offsets=off)
         groups.append(g)
