@@ -88,9 +88,11 @@ def test_parameter_changes_release_their_uploads_and_smoothed_copies(write_graph
         if i + 1 == 10:
             census = g.executor.gl_objects()
     end = g.executor.gl_objects()
-    # the cut's smoothed copies of the last few frames are uploaded, no more
+    # the cut's smoothed copies of the last few frames are uploaded, no more: each as its
+    # 3D texture and its one plane's 2D section (PlaneMask samples an axis-aligned plane's
+    # section), so at most three copies make six uploads
     assert end == census, (census, end)
-    assert 1 <= end["uploads"] <= 3, end
+    assert 1 <= end["uploads"] <= 6, end
     # every cached smoothed copy is one of the values the knobs take, well under the budget
     assert derived_cache().nbytes <= derived_cache().budget
     g.executor.release()
