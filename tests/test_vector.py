@@ -1,7 +1,9 @@
 """Vector output (issue 17): strokes as SVG and PDF, matching the raster render."""
 from __future__ import annotations
 
+import os
 import re
+import warnings
 
 import numpy as np
 import pytest
@@ -247,4 +249,32 @@ def test_the_hatched_balls_rim_where_lines_merge_is_ink_in_the_svg_too(capsys, w
     m = compare_to_raster(rasterize_svg(svg, (160, 128)), np.asarray(Image.open(png).convert("L")))
     # towards the rim the lines lie closer than their width and merge: without that region as a
     # fill only a third of the raster's ink had vector ink near it
+    assert m["blocks_within"] >= 0.9 and m["vector_near"] >= 0.85 and m["raster_near"] >= 0.85, m
+
+
+def _presets():
+    from inkgraph.graphfile import presets
+
+    return [p.name for p in presets()]
+
+
+@pytest.mark.skipif(not os.environ.get("INKGRAPH_SLOW_TESTS"), reason="slow: every preset rendered twice (INKGRAPH_SLOW_TESTS=1)")
+@pytest.mark.parametrize("name", _presets())
+def test_every_preset_as_svg_matches_its_raster(tmp_path, name):
+    """Each preset's own view at 467x444 (a montage preset's panels are raster-only)."""
+    from inkgraph.executor import Executor, FrameRequest
+    from inkgraph.graphfile import load_graph
+    from inkgraph.output import render_to_file
+
+    graph = load_graph(name)
+    if graph.settings.stereo != "none":
+        pytest.skip("an anaglyph has no vector output")
+    ex = Executor(graph)
+    request = FrameRequest.make(graph, size=(467, 444))
+    svg, png = tmp_path / "fig.svg", tmp_path / "fig.png"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")   # Annotate's text is left out, with a warning
+        for out in (png, svg):
+            render_to_file(ex, request, out)
+    m = compare_to_raster(rasterize_svg(svg, request.size), np.asarray(Image.open(png).convert("L")))
     assert m["blocks_within"] >= 0.9 and m["vector_near"] >= 0.85 and m["raster_near"] >= 0.85, m
