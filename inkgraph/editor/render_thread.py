@@ -32,7 +32,7 @@ import numpy as np
 
 from ..errors import GraphError, InkgraphError, InkgraphWarning, Problem
 from ..executor import Executor, FrameCancelled, FrameRequest
-from ..output import downsample, render_frame, to_image
+from ..output import downsample, read_back, render_frame, to_image
 from ..graph import Graph, parse_endpoint
 from ..porttypes import port_type_of
 from ..values import TextureData
@@ -115,10 +115,15 @@ def summarize(value: Any) -> str:
     return ptype.summary(value) if ptype is not None else type(value).__name__
 
 
+def _is_figure(value: Any) -> bool:
+    """An RGBA8 image shown as it is: read straight back, without the float round trip."""
+    return isinstance(value, TextureData) and value.display == "value" and value.texture.dtype == "f1" and value.components == 4
+
+
 def _read_image(value: Any, runtime, name: str) -> np.ndarray:
     """The port type's preview of ``value``, reading an RGBA8 figure straight back (what
     ``to_image`` gives for it, without the float round trip: a few milliseconds at 935x888)."""
-    if isinstance(value, TextureData) and value.display == "value" and value.texture.dtype == "f1" and value.components == 4:
+    if _is_figure(value):
         return runtime.read_texture(value.texture)
     ptype = port_type_of(value)
     if ptype is not None and ptype.previewable:
@@ -398,7 +403,12 @@ class RenderThread:
                 value = executor.render(frame, [out])[out]
                 ptype = port_type_of(value)
                 if ptype is not None and ptype.previewable:
-                    img = downsample(_read_image(value, runtime, out), req_ssaa)
+                    if _is_figure(value):
+                        # resolved as `inkgraph render` resolves it (on the GPU), so the
+                        # preview is the figure to the last gray level
+                        img = read_back(runtime, value, out, req_ssaa, frame.framebuffer_size)
+                    else:
+                        img = downsample(_read_image(value, runtime, out), req_ssaa)
                     result.images[out] = img
                     result.floats[out] = np.multiply(img, np.float32(1 / 255.0), dtype=np.float32).ravel()
                 else:
