@@ -915,6 +915,7 @@ def main() -> int:
                 OUT / "synthetic/tumour_synthetic.nii.gz")
 
     src["activation"] = make_activation(OUT / "activation/motor_10426_zmap.nii.gz")
+    src["track_density"] = make_track_density(OUT / "bundles/all_bundles.trx", OUT / TRACK_DENSITY)
 
     write_provenance(src, vol_info, shape, aff, before, after, A, params, centre,
                      history, outside_grid, groups, skull_info, tumour_info, surface_info,
@@ -927,6 +928,80 @@ def main() -> int:
     print("  dropped:", dropped, " warp:", warp_info["displacement_mm_max"], "mm max")
     print("  tumour points inside:", tumour_info["streamline_points_inside"])
     return 0
+
+
+# ---------------------------------------------------------------- track density
+TRACK_DENSITY = "bundles/track_density.nii.gz"
+# the parameters of graphs/fig_experts_probabilistic.json's TrackDensity node
+TRACK_DENSITY_PARAMS = {"voxel_size": 2.0, "smooth": 1.5, "scale": "max"}
+
+
+def make_track_density(trx: Path, path: Path) -> dict:
+    """Track-density imaging of the bundled streamlines (``trx``, as written above):
+    inkgraph's own `TrackDensity` node, with the parameters of the probabilistic
+    preset, on its 2 mm grid around the streamlines (a streamline counts once a
+    voxel, smoothed 1.5 mm, the densest voxel 1), stored as uint8 x/255 (scl_slope
+    1/255) so that the file is a connection-probability-like map of the kind any
+    tractography tool writes, read by a plain `VolumeSource`.
+    """
+    from inkgraph.nodes.track_density import TrackDensity, track_density
+    from inkgraph.readers import read_streamlines
+
+    streamlines = read_streamlines(trx)
+    node = TrackDensity(TRACK_DENSITY_PARAMS)
+    vol = node.run(None, streamlines)["volume"]
+    density = np.asarray(vol.array, np.float64)
+    aff = np.asarray(vol.affine, np.float64)
+    counts = track_density(streamlines, aff, density.shape)
+    q = np.rint(np.clip(density, 0.0, 1.0) * 255).astype(np.uint8)
+    write_nifti(make_img(q, aff, prob=True, descrip="track density of all_bundles (x/255)"), path)
+    return {
+        "from": "bundles/all_bundles.trx",
+        "method": "inkgraph.nodes.TrackDensity (track-density imaging, Calamante et al. 2010)",
+        "params": dict(TRACK_DENSITY_PARAMS),
+        "streamlines": int(streamlines.n_streamlines),
+        "grid_shape": list(q.shape),
+        "affine": np.round(aff, 6).tolist(),
+        "max_streamlines_per_voxel": int(counts.max()),
+        "voxels_with_a_streamline": int((counts > 0).sum()),
+        "max_quantisation_error": float(np.abs(q / 255.0 - density).max()),
+    }
+
+
+def track_density_provenance(prov: dict, info: dict) -> None:
+    """The track-density map's file entry and derivation in ``prov`` (in place)."""
+    p = OUT / TRACK_DENSITY
+    prov["files"][TRACK_DENSITY] = {
+        "sha256": sha256(p), "bytes": p.stat().st_size,
+        "description": "track density of the bundled streamlines, uint8 x/255 (0..1, densest voxel 1), 2 mm grid",
+        "synthetic": False, "source": "minimal_bundles",
+    }
+    prov["track_density"] = info
+
+
+def track_density_md(prov: dict) -> str:
+    """PROVENANCE.md's section on the track-density map."""
+    t = prov["track_density"]
+    p = t["params"]
+    shape = "x".join(str(x) for x in t["grid_shape"])
+    return f"""
+## Track density (`{TRACK_DENSITY}`)
+
+Track-density imaging (Calamante et al. 2010) of the {t['streamlines']} bundled
+streamlines of `{t['from']}`, computed by inkgraph's own `TrackDensity` node with
+the parameters of `graphs/fig_experts_probabilistic.json` (voxel {p['voxel_size']:g} mm,
+Gaussian smoothing {p['smooth']:g} mm, scale `{p['scale']}`): each streamline counts
+once in each voxel it crosses (at most {t['max_streamlines_per_voxel']} streamlines a
+voxel; {t['voxels_with_a_streamline']} voxels hold one), smoothed, and the densest
+voxel scaled to 1. Grid {shape} voxels of {p['voxel_size']:g} mm around the
+streamlines (RAS+ world millimetres, the same space as the template). Stored as
+uint8 with scl_slope 1/255 (quantisation error at most
+{t['max_quantisation_error']:.4f}), so it reads as any connection-probability map
+in 0..1. It stands for the probabilistic-tractography data of the paper's §5; the
+preset reads it through a plain `VolumeSource`, and the `TrackDensity` node still
+makes the same map at run time from any tractogram. Same licence as the bundles
+(dipy BSD-3-Clause).
+"""
 
 
 # ---------------------------------------------------------------- activation
@@ -1182,8 +1257,9 @@ def write_provenance(src, vol_info, shape, aff, before, after, A, params, centre
         "files": files,
     }
     activation_provenance(prov, src["activation"])
+    track_density_provenance(prov, src["track_density"])
     (OUT / "provenance.json").write_text(json.dumps(prov, indent=2, sort_keys=False) + "\n")
-    (OUT / "PROVENANCE.md").write_text(provenance_md(prov) + activation_md(prov))
+    (OUT / "PROVENANCE.md").write_text(provenance_md(prov) + activation_md(prov) + track_density_md(prov))
 
 
 def _at_bounds(p):
@@ -1436,4 +1512,7 @@ Machine-readable details, including SHA-256 of every file: `provenance.json`.
 
 
 if __name__ == "__main__":
+    if sys.argv[1:] == ["--track-density-only"]:   # development: this step alone, no provenance
+        print(make_track_density(OUT / "bundles/all_bundles.trx", OUT / TRACK_DENSITY))
+        sys.exit(0)
     sys.exit(main())

@@ -86,3 +86,32 @@ def test_the_preset_draws_density_dots_on_the_planes_and_the_envelope(gl):
     g.nodes["inner"].params["threshold"] = 0.85
     shrunk = np.asarray(g.render(size=size, ssaa=1))[..., 0]
     assert (img < 128).sum() > (shrunk < 128).sum() + 200  # the envelopes' hatching is in the figure
+
+
+def test_the_bundled_track_density_map_is_the_nodes_density_of_the_bundled_streamlines():
+    """data/bundles/track_density.nii.gz (scripts/derive_data.py) is what TrackDensity
+    makes of the bundled tractogram with the preset's parameters, to within its uint8
+    rounding, on the same grid; and the preset reads it through a plain VolumeSource."""
+    import json
+
+    from inkgraph.readers import read_streamlines, read_volume
+    from inkgraph.resources import data_root, presets_root
+
+    bundled = read_volume(data_root() / "bundles/track_density.nii.gz")
+    doc = json.loads((presets_root() / "fig_experts_probabilistic.json").read_text())
+    nodes = {n["id"]: n for n in doc["nodes"]}
+    params = nodes["density"]["params"]
+    node = TrackDensity(params)
+    made = node.run(None, streamlines=read_streamlines(data_root() / "bundles/all_bundles.trx"))["volume"]
+    assert bundled.array.shape == made.array.shape == (65, 73, 64)
+    assert np.allclose(bundled.affine, made.affine, atol=1e-4)
+    diff = np.abs(np.asarray(bundled.array, np.float64) - made.array)
+    assert diff.max() <= 0.5 / 255 + 1e-6, diff.max()
+    assert float(bundled.array.max()) == 1.0 and (bundled.array > 0.1).sum() > 1000
+    # the preset's planes and envelopes take the bundled file; the node stays linked to the tracts
+    feeding = {l["to"]: l["from"] for l in doc["links"]}
+    assert nodes["density_map"]["type"] == "VolumeSource"
+    assert nodes["density_map"]["params"]["path"] == "builtin:bundles/track_density.nii.gz"
+    for port in ("onplanes.volume", "outer.volume", "inner.volume"):
+        assert feeding[port] == "density_map.volume"
+    assert feeding["density.streamlines"] == "tracts.streamlines"
