@@ -63,7 +63,9 @@ def main() -> int:
             if image.exists():
                 rows.append((preset, doc, image))
             continue
-        cmd = [sys.executable, "-m", "inkgraph.cli", "render", str(preset), "-o", str(image), "--size", args.size, "-q"]
+        cmd = [sys.executable, "-m", "inkgraph.cli", "render", str(preset), "-o", str(image), "-q"]
+        if not doc.get("settings", {}).get("views"):
+            cmd += ["--size", args.size]    # a montage keeps its own panel size: --size is each panel's
         t = time.perf_counter()
         p = subprocess.run(cmd, capture_output=True, text=True)
         dt = time.perf_counter() - t
