@@ -6,8 +6,9 @@ cd "$(dirname "$0")/.."
 
 need=()
 if command -v dpkg >/dev/null 2>&1; then
-  # libcairo2: the PDF writer (cairocffi) and the tests' SVG rasteriser (CairoSVG)
-  for pkg in libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 xvfb libcairo2; do
+  # libcairo2: the PDF writer (cairocffi) and the tests' SVG rasteriser (CairoSVG);
+  # fonts-dejavu-core: the annotations' typeface (DejaVu Sans), the same on every machine
+  for pkg in libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 xvfb libcairo2 fonts-dejavu-core; do
     dpkg -s "$pkg" >/dev/null 2>&1 || need+=("$pkg")
   done
 fi
