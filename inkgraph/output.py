@@ -142,16 +142,54 @@ def _tiled(executor: "Executor", request: FrameRequest, output: str | None, limi
     s = request.ssaa
     out = output or executor.graph.output
     result = np.empty((request.size[1], request.size[0], 4), np.uint8)
+    tiles = []
     for ty in range(0, fh, core):
         for tx in range(0, fw, core):
             cw, ch = min(core, fw - tx), min(core, fh - ty)
             x0, y0 = max(0, tx - margin), max(0, ty - margin)
             x1, y1 = min(fw, tx + cw + margin), min(fh, ty + ch + margin)
-            sub = dataclasses.replace(request, tile=(x0, y0, x1 - x0, y1 - y0))
-            img = read_back(executor.runtime, executor.render(sub, [out])[out], out, s, (x1 - x0, y1 - y0))   # at output resolution
+            tiles.append((tx, ty, cw, ch, dataclasses.replace(request, tile=(x0, y0, x1 - x0, y1 - y0))))
+    scanned = _frame_scans(executor, request, out, tiles)
+    try:
+        for tx, ty, cw, ch, sub in tiles:
+            x0, y0, tw, th = sub.tile
+            img = read_back(executor.runtime, executor.render(sub, [out])[out], out, s, (tw, th))   # at output resolution
             oy, ox = (ty - y0) // s, (tx - x0) // s
             result[ty // s : (ty + ch) // s, tx // s : (tx + cw) // s] = img[oy : oy + ch // s, ox : ox + cw // s]
+    finally:
+        for node in scanned:
+            node.set_frame_scan(None)
     return result
+
+
+def _frame_scans(executor: "Executor", request: FrameRequest, out: str, tiles: list) -> list:
+    """Hand the nodes that lay marks out over the whole frame (PlaneGrid's labels, each
+    at its line's end wherever that is) the whole framebuffer's scan: a first pass over
+    the tiles renders those nodes alone and gathers each tile's core (the node's
+    ``take_frame_scan``: left, top, ``(H, W)`` map), then ``set_frame_scan`` gives
+    each the whole map, so every tile lays the marks out as the untiled frame does.
+    Returns the nodes given one (their scans are cleared after the tiles)."""
+    plan = executor.plan(request, [out])
+    nodes = {nid: executor.planner.nodes[nid] for nid in plan.dynamic}
+    nodes = {nid: n for nid, n in nodes.items() if callable(getattr(n, "needs_frame_scan", None)) and n.needs_frame_scan()}
+    if not nodes:
+        return []
+    fw, fh = request.framebuffer_size
+    maps: dict[str, np.ndarray] = {}
+    for nid, node in nodes.items():
+        node.set_frame_scan(None)   # a new key: every tile runs the node
+    for tx, ty, cw, ch, sub in tiles:
+        executor.render(sub, [f"{nid}.{next(iter(type(n).outputs))}" for nid, n in nodes.items()])
+        for nid, node in nodes.items():
+            scan = node.take_frame_scan()
+            if scan is None:
+                continue
+            left, top, part = scan
+            whole = maps.setdefault(nid, np.full((fh, fw), -1, part.dtype))
+            whole[ty : ty + ch, tx : tx + cw] = part[ty - top : ty - top + ch, tx - left : tx - left + cw]
+    for nid, node in nodes.items():
+        node.set_frame_scan(maps.get(nid))
+    return list(nodes.values())
 
 
 def _fit(img: np.ndarray, frame: tuple[int, int]) -> np.ndarray:

@@ -2,6 +2,7 @@
 experts asked for "a grid for measurements")."""
 from __future__ import annotations
 
+import hashlib
 from typing import Literal
 
 import numpy as np
@@ -79,6 +80,38 @@ class PlaneGrid(Node):
                     raise ValueError(f"plane index {k} is outside 0..{PlanesData.MAX_PLANES - 1}")
             return v
 
+    # ------------------------------------------------- whole-frame layout of a tiled render
+    # A label sits at its line's end, wherever in the frame that is, so a tile cannot
+    # place the labels from its own pixels alone.  A tiled render (inkgraph.output) first
+    # renders every tile once and gathers each tile's plane map (`take_frame_scan`), then
+    # hands the whole framebuffer's map back (`set_frame_scan`) before the tiles are
+    # drawn: every tile then lays the labels out over the whole frame, as the untiled
+    # render does, and draws the part that falls on it.
+    _frame_scan: np.ndarray | None = None
+    _frame_token: tuple = (0, None)
+    _tile_scan: tuple | None = None
+
+    def needs_frame_scan(self) -> bool:
+        """Whether a tiled render must gather the whole frame's plane map first (labels on)."""
+        return bool(self.params.labels)
+
+    def set_frame_scan(self, scan: np.ndarray | None) -> None:
+        """The whole framebuffer's plane map (``(H, W)`` int8, top row first, -1 where no
+        grid plane is), or None; either way the next run's cache key changes."""
+        self._frame_scan = scan
+        digest = None if scan is None else hashlib.sha256(np.ascontiguousarray(scan).tobytes()).hexdigest()
+        self._frame_token = (self._frame_token[0] + 1, digest)
+        self._tile_scan = None
+
+    def take_frame_scan(self) -> tuple | None:
+        """``(left, top, plane map)`` of the last run's tile (framebuffer pixels from the
+        frame's top-left corner), once."""
+        scan, self._tile_scan = self._tile_scan, None
+        return scan
+
+    def cache_token(self, ctx):
+        return self._frame_token if self._frame_token != (0, None) else None
+
     def run(self, ctx, planes, mask):
         p = self.params
         for k in p.planes:
@@ -98,10 +131,11 @@ class PlaneGrid(Node):
             names.append((nu, nv))
         common = dict(
             t_mask=0,
-            u_world_from_clip=cam.gl(np.linalg.inv(cam.view_proj)),
+            u_world_from_clip=cam.gl(_frame_world_from_clip(cam)),
             u_planes=equations.tobytes(),
             u_plane_count=len(planes),
-            u_size=(float(size[0]), float(size[1])),
+            u_size=tuple(float(x) for x in (cam.frame_size or size)),
+            u_tile_origin=tuple(float(x) for x in (cam.tile_origin or (0, 0))),
             u_axis_u=axes_u.tobytes(),
             u_axis_v=axes_v.tobytes(),
             u_selected=int(selected),
@@ -114,7 +148,19 @@ class PlaneGrid(Node):
             with ctx.target([coords], clear=(0.0, 0.0, 0.0, 0.0)), ctx.gpu.sampling((0, mask.texture, "nearest")):
                 ctx.gpu.set_uniforms(prog, **common)
                 ctx.gpu.draw_fullscreen(prog, region)
-            text, box = _labels(ctx.gpu.read_texture(coords), names, p.spacing * p.label_every, p.font_size * cam.pixel_scale)
+            ids = np.rint(ctx.gpu.read_texture(coords)[..., 2]).astype(np.int8) - 1   # top row first
+            fw, fh = (int(x) for x in (cam.frame_size or size))
+            left, top = int(cam.tile_origin[0]), fh - int(cam.tile_origin[1]) - int(size[1])
+            self._tile_scan = (left, top, ids)
+            whole = self._frame_scan
+            if whole is None or whole.shape != (fh, fw):   # untiled, or a tile on its own
+                whole, left, top = ids, 0, 0
+            key = (hashlib.sha256(whole.tobytes()).hexdigest(), cam.view.tobytes(), equations.tobytes(), p.model_dump_json(), float(cam.pixel_scale), whole.shape)
+            if getattr(self, "_layout_key", None) != key:
+                coords_full = _plane_coords(cam, planes, whole, left, top)
+                self._layout = _layout(coords_full, whole, names, p.spacing * p.label_every, p.font_size * cam.pixel_scale)
+                self._layout_key = key
+            text, box = _draw_labels(self._layout, p.font_size * cam.pixel_scale, size, left, top)
             if box is not None:
                 labels_tex = ctx.texture(size, 1, "f1")
                 labels_tex.write(np.ascontiguousarray(text[::-1]).tobytes(), alignment=1)
@@ -173,23 +219,77 @@ def _place(pick, near, along, xs, ys, text, draw, font, plane, k, placed):
     return box
 
 
-def _labels(coords: np.ndarray, names, step: float, font_px: float):
-    """The labels' ink ``(H, W)`` uint8 (top row first) and their region (GL pixels).
+def _frame_world_from_clip(cam) -> np.ndarray:
+    """The inverse view-projection of the whole frame ``cam``'s tile lies in (the
+    tile's own where ``cam`` is the frame): the tile's clip space is the frame's,
+    scaled and shifted in x and y, so that matrix follows from the tile's."""
+    fw, fh = (float(x) for x in (cam.frame_size or cam.size))
+    tw, th = (float(x) for x in cam.size)
+    ox, oy = (float(x) for x in (cam.tile_origin or (0, 0)))
+    world_from_tile = np.linalg.inv(np.asarray(cam.view_proj, np.float64))
+    if (tw, th) == (fw, fh):
+        return world_from_tile
+    kx, ky = tw / fw, th / fh
+    cx, cy = (2 * ox + tw) / fw - 1, (2 * oy + th) / fh - 1
+    tile_from_frame = np.array([[1 / kx, 0, 0, -cx / kx], [0, 1 / ky, 0, -cy / ky], [0, 0, 1, 0], [0, 0, 0, 1]])
+    return world_from_tile @ tile_from_frame
 
-    ``coords`` is the COORDS pass read back (top row first): ``(u, v, plane + 1)`` per
-    pixel.  Each labelled line ``u = i * step`` of a plane gets its value at the pixel
-    of the line with the lowest ``v`` (the lower end on a sagittal or coronal plane),
-    set just beyond that end; each line ``v = j * step`` at its lowest-``u`` end.  A
-    label that would overlap one already placed is left out.
+
+def _font(font_px: float):
+    from PIL import ImageFont
+
+    return ImageFont.load_default(size=max(4, int(round(font_px))))
+
+
+def _plane_coords(cam, planes, plane: np.ndarray, left: int, top: int) -> np.ndarray:
+    """``(H, W, 2)`` float64: each pixel's in-plane coordinates (u, v) mm on the plane
+    ``plane`` names there (as the COORDS pass writes them), for the map of a frame whose
+    pixel (0, 0) lies ``left, top`` framebuffer pixels left of and above ``cam``'s tile.
+
+    Computed in double precision on the CPU through ``cam``'s rays (a tile's frustum
+    is a part of the frame's, so its rays through the frame's pixels are the frame's):
+    every tile of a tiled render gets the very values the whole frame gets."""
+    h, w = plane.shape
+    tw, th = (float(x) for x in cam.size)
+    world_from_clip = np.linalg.inv(np.asarray(cam.view_proj, np.float64))
+    out = np.zeros((h, w, 2))
+    for k, (point, normal) in enumerate(planes.planes):
+        ys, xs = np.nonzero(plane == k)
+        if not len(ys):
+            continue
+        n = np.asarray(normal, np.float64)
+        n = n / np.linalg.norm(n)
+        d = float(n @ np.asarray(point, np.float64))
+        u, v, _, _ = plane_axes(n)
+        fx = (xs - left + 0.5) / tw * 2 - 1                       # the tile's NDC
+        fy = ((h - 1 - ys) - (h - top - int(th)) + 0.5) / th * 2 - 1
+        ones = np.ones_like(fx)
+        a = np.stack([fx, fy, -ones, ones], 1) @ world_from_clip.T
+        b = np.stack([fx, fy, ones, ones], 1) @ world_from_clip.T
+        o = a[:, :3] / a[:, 3:]
+        ray = b[:, :3] / b[:, 3:] - o
+        t = (d - o @ n) / (ray @ n)
+        rel = o + t[:, None] * ray - n * d
+        out[ys, xs, 0] = rel @ u
+        out[ys, xs, 1] = rel @ v
+    return out
+
+
+def _layout(coords: np.ndarray, plane: np.ndarray, names, step: float, font_px: float) -> list:
+    """The labels ``[(text, box)]``, boxes ``(x0, y0, x1, y1)`` in pixels of the map
+    (top row first).
+
+    ``coords`` holds each pixel's ``(u, v)`` and ``plane`` its plane index (-1: none).
+    Each labelled line ``u = i * step`` of a plane gets its value at the pixel of the
+    line with the lowest ``v`` (the lower end on a sagittal or coronal plane), set just
+    beyond that end; each line ``v = j * step`` at its lowest-``u`` end.  A label that
+    would overlap one already placed is left out.
     """
-    from PIL import Image, ImageDraw, ImageFont
+    from PIL import Image, ImageDraw
 
-    h, w = coords.shape[:2]
-    font = ImageFont.load_default(size=max(4, int(round(font_px))))
-    img = Image.new("L", (w, h), 0)
-    draw = ImageDraw.Draw(img)
-    placed = []
-    plane = np.rint(coords[..., 2]).astype(int) - 1
+    font = _font(font_px)
+    draw = ImageDraw.Draw(Image.new("L", (1, 1), 0))
+    placed, texts = [], []
     for k in range(len(names)):
         on = plane == k
         if not on.any():
@@ -211,13 +311,51 @@ def _labels(coords: np.ndarray, names, step: float, font_px: float):
                     box = _place(pick, near, uv[:, other], xs, ys, text, draw, font, plane, k, placed)
                     if box is not None:
                         placed.append(box)
-                        x0, y0 = draw.textbbox((0, 0), text, font=font)[:2]
-                        draw.text((box[0] - x0, box[1] - y0), text, fill=255, font=font)
+                        texts.append(text)
                         break
-    if not placed:
+    return list(zip(texts, placed))
+
+
+def _draw_labels(layout: list, font_px: float, size, left: int, top: int):
+    """The labels' ink ``(H, W)`` uint8 of a framebuffer of ``size`` whose pixel (0, 0)
+    is the layout's pixel ``(left, top)`` (top row first), and their region (GL pixels),
+    or ``(None, None)`` where none falls on it.
+
+    Each label is drawn on its own at the fraction of a pixel its position has in the
+    whole frame and set down on whole pixels of the frame, so every tile of a tiled
+    render inks the very pixels the untiled render inks."""
+    from PIL import Image, ImageDraw
+
+    w, h = int(size[0]), int(size[1])
+    out = np.zeros((h, w), np.uint8)
+    font = _font(font_px)
+    pad = 4 + int(np.ceil(font_px))
+    boxes = []
+    for text, box in layout:
+        x0, y0, x1, y1 = box[0] - left, box[1] - top, box[2] - left, box[3] - top
+        if x1 + 1 <= 0 or y1 + 1 <= 0 or x0 - 1 >= w or y0 - 1 >= h:
+            continue
+        bx, by = ImageDraw.Draw(Image.new("L", (1, 1))).textbbox((0, 0), text, font=font)[:2]
+        fx, fy = box[0] - bx, box[1] - by                    # where the text goes, in the frame
+        ix, iy = int(np.floor(fx)), int(np.floor(fy))
+        tw, th = int(np.ceil(box[2] - box[0])) + 2 * pad, int(np.ceil(box[3] - box[1])) + 2 * pad
+        img = Image.new("L", (tw, th), 0)
+        ImageDraw.Draw(img).text((pad + fx - ix, pad + fy - iy), text, fill=255, font=font)
+        ink = np.asarray(img)
+        gx, gy = ix - pad - left, iy - pad - top             # its image's corner in this framebuffer
+        sx0, sy0 = max(0, -gx), max(0, -gy)
+        dx0, dy0 = max(0, gx), max(0, gy)
+        dx1, dy1 = min(w, gx + tw), min(h, gy + th)
+        if dx1 > dx0 and dy1 > dy0:
+            dst = out[dy0:dy1, dx0:dx1]
+            np.maximum(dst, ink[sy0 : sy0 + dy1 - dy0, sx0 : sx0 + dx1 - dx0], out=dst)
+        boxes.append((x0, y0, x1, y1))
+    if not boxes:
         return None, None
-    x0 = max(0, int(np.floor(min(b[0] for b in placed))) - 1)
-    x1 = min(w, int(np.ceil(max(b[2] for b in placed))) + 1)
-    top = max(0, int(np.floor(min(b[1] for b in placed))) - 1)
-    bottom = min(h, int(np.ceil(max(b[3] for b in placed))) + 1)
-    return np.asarray(img), (x0, h - bottom, x1, h - top)
+    bx0 = max(0, int(np.floor(min(b[0] for b in boxes))) - 1)
+    bx1 = min(w, int(np.ceil(max(b[2] for b in boxes))) + 1)
+    btop = max(0, int(np.floor(min(b[1] for b in boxes))) - 1)
+    bbottom = min(h, int(np.ceil(max(b[3] for b in boxes))) + 1)
+    if bx1 <= bx0 or bbottom <= btop:
+        return None, None
+    return out, (bx0, h - bbottom, bx1, h - btop)

@@ -13,7 +13,8 @@
 
 #if defined FRAGMENT_SHADER
 uniform sampler2D t_mask;            // PlaneMask: 0 = no cut face
-uniform vec2 u_size;
+uniform vec2 u_size;                 // the whole frame's framebuffer size
+uniform vec2 u_tile_origin;          // this tile's lower-left corner in it (GL pixels); 0 untiled
 uniform vec3 u_axis_u[6];            // per plane: its two in-plane unit axes, world
 uniform vec3 u_axis_v[6];
 uniform int u_selected;              // bit k: the grid goes on plane k
@@ -44,7 +45,10 @@ void main() {
     float ink = 0.0;
     if (code > 0.5) {
         vec3 world;
-        int k = plane_at(code, gl_FragCoord.xy, u_size, world);
+        // rays through the whole frame's pixel, with the whole frame's matrix: every
+        // tile of a tiled render computes what the untiled frame computes
+        vec2 frag = gl_FragCoord.xy + u_tile_origin;
+        int k = plane_at(code, frag, u_size, world);
         if (k >= 0 && ((u_selected >> k) & 1) == 1) {
             vec3 origin = u_planes[k].xyz * u_planes[k].w;   // the plane's point nearest the world origin
             vec2 c = vec2(dot(world - origin, u_axis_u[k]), dot(world - origin, u_axis_v[k]));
@@ -52,8 +56,8 @@ void main() {
             f_coords = vec4(c, float(k) + 1.0, 0.0);
             return;
 #else
-            vec3 dx = plane_point(k, gl_FragCoord.xy + vec2(1.0, 0.0), u_size) - world;
-            vec3 dy = plane_point(k, gl_FragCoord.xy + vec2(0.0, 1.0), u_size) - world;
+            vec3 dx = plane_point(k, frag + vec2(1.0, 0.0), u_size) - world;
+            vec3 dy = plane_point(k, frag + vec2(0.0, 1.0), u_size) - world;
             vec2 gu = vec2(dot(dx, u_axis_u[k]), dot(dy, u_axis_u[k]));
             vec2 gv = vec2(dot(dx, u_axis_v[k]), dot(dy, u_axis_v[k]));
             if (near_line(c.y)) ink = max(ink, line(c.x, gu));

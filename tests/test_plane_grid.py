@@ -160,3 +160,35 @@ def test_the_preset_draws_the_grid_and_its_labels(gl):
     bare = np.asarray(g.render(size=(300, 285), ssaa=1))[..., 0]
     assert (unlabelled < bare).sum() > 400                         # the lines darken the cuts
     assert (img < unlabelled).sum() > 150                          # and the labels add their text
+
+
+@pytest.mark.parametrize("ssaa", [1, 2])
+def test_a_tiled_render_labels_and_draws_the_grid_as_the_whole_frame_does(gl, ssaa):
+    """A label sits at its line's end wherever in the frame that is: a tiled render
+    lays the labels out over the whole frame (a first pass gathers every tile's plane
+    map) and each tile draws its part, so the tiled grid is the untiled one, pixel for
+    pixel, labels cut by tile edges included (per-tile labels differed in 1087 pixels
+    of this 400x380 frame)."""
+    import dataclasses
+
+    import inkgraph
+    from inkgraph import Executor, FrameRequest
+    from inkgraph.resources import presets_root
+
+    g = inkgraph.load(presets_root() / "fig_experts_grid.json")
+    ex = Executor(g)
+    size = (400, 380) if ssaa == 1 else (240, 228)
+    req = FrameRequest.make(g, size=size, ssaa=ssaa)
+    whole = ex.render_array(req, "grid.ink")[..., 0]
+    tile = 2 * ex.screen_margin(req) + 96 * ssaa
+    tiled = ex.render_array(dataclasses.replace(req, max_tile=tile), "grid.ink")[..., 0]
+    assert (whole < 128).mean() > 0.01                      # lines and labels to compare
+    assert (tiled == whole).all(), int((tiled != whole).sum())
+    # labels are in it, some across the tiles' edges: the unlabelled grid has less ink
+    g.nodes["grid"].params["labels"] = False
+    bare = Executor(g).render_array(req, "grid.ink")[..., 0]
+    labels = (whole < 128) & ~(bare < 128)
+    assert labels.sum() > 200
+    core = (tile - 2 * ex.screen_margin(req)) // ssaa           # tile cores, output pixels
+    cols = np.arange(size[0]) % core == 0
+    assert labels[:, cols].any() or labels[np.arange(size[1]) % core == 0].any()
