@@ -14,9 +14,10 @@ import dataclasses
 import functools
 import math
 from dataclasses import dataclass, field
-from typing import Any, Optional
+from typing import Annotated, Any, Optional
 
 import numpy as np
+from pydantic import AfterValidator
 
 from .regions import Region, index_box_corners, union_regions
 
@@ -523,7 +524,32 @@ class PlanesData:
     def __len__(self) -> int:
         return len(self.planes)
 
+    def selection_bits(self, indices) -> int:
+        """The planes a node draws on as bits (plane k is ``1 << k``): ``indices``, or every
+        plane when it is empty.
 
+        Raises
+        ------
+        ParamError
+            For an index past the planes linked.
+        """
+        from .errors import ParamError
+
+        for k in indices:
+            if k >= len(self):
+                raise ParamError(f"planes: plane {k} does not exist; the planes linked number {len(self)} (0..{len(self) - 1})")
+        return sum(1 << k for k in (indices or range(len(self))))
+
+
+def _check_plane_indices(indices: list[int]) -> list[int]:
+    for k in indices:
+        if not 0 <= k < PlanesData.MAX_PLANES:
+            raise ValueError(f"plane index {k} is outside 0..{PlanesData.MAX_PLANES - 1}")
+    return indices
+
+
+#: A parameter naming cutting planes by index (empty: all), checked against `PlanesData.MAX_PLANES`.
+PlaneIndices = Annotated[list[int], AfterValidator(_check_plane_indices)]
 
 
 @dataclass

@@ -8,8 +8,8 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, field_validator
 
-from inkgraph.errors import ParamError
 from inkgraph.node import Input, Node, NodeParams, Output
+from inkgraph.values import PlaneIndices
 from inkgraph.ports import PlanesData, TextureData
 
 from .plane_grid import plane_axes
@@ -62,7 +62,7 @@ class ActivationContours(Node):
         fill_width: float = Field(0.5, ge=0.1, le=10, description="Width of the fill's lines, output pixels at 96 dpi.")
         outline_width: float = Field(1.5, ge=0.1, le=10, description="Contour width on the surfaces, output pixels at 96 dpi.")
         beneath: float = Field(0.0, ge=0, le=50, description="Hatch the surface where a cluster lies within this depth under it (along the view), mm; 0 = off.")
-        planes: list[int] = Field(default_factory=list, max_length=PlanesData.MAX_PLANES, description="Indices of the planes drawn on; empty = all.")
+        planes: PlaneIndices = Field(default_factory=list, max_length=PlanesData.MAX_PLANES, description="Indices of the planes drawn on; empty = all.")
 
         @field_validator("thresholds")
         @classmethod
@@ -71,14 +71,6 @@ class ActivationContours(Node):
                 if not np.isfinite(t) or t <= 0:
                     raise ValueError(f"threshold {t!r} must be a positive number (negative values are drawn at -threshold)")
             return sorted(v)
-
-        @field_validator("planes")
-        @classmethod
-        def _indices(cls, v):
-            for k in v:
-                if not 0 <= k < PlanesData.MAX_PLANES:
-                    raise ValueError(f"plane index {k} is outside 0..{PlanesData.MAX_PLANES - 1}")
-            return v
 
     def notes(self, ctx, stat=None, **_) -> list[str]:
         """What the map holds against the thresholds, for `inkgraph validate`."""
@@ -91,10 +83,7 @@ class ActivationContours(Node):
 
     def run(self, ctx, planes, mask, stat, gbuffer=None):
         p = self.params
-        for k in p.planes:
-            if k >= len(planes):
-                raise ParamError(f"planes: plane {k} does not exist; the planes linked number {len(planes)} (0..{len(planes) - 1})")
-        selected = sum(1 << k for k in (p.planes or range(len(planes))))
+        selected = planes.selection_bits(p.planes)
         cam = mask.camera or ctx.camera
         size = cam.size
         stat = finite_volume(stat)

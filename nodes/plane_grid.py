@@ -6,10 +6,10 @@ import hashlib
 from typing import Literal
 
 import numpy as np
-from pydantic import Field, field_validator
+from pydantic import Field
 
-from inkgraph.errors import ParamError
 from inkgraph.node import Input, Node, NodeParams, Output
+from inkgraph.values import PlaneIndices
 from inkgraph.ports import PlanesData, TextureData, union_regions
 
 __all__ = ["PlaneGrid", "plane_axes"]
@@ -70,15 +70,7 @@ class PlaneGrid(Node):
         labels: bool = Field(True, description="Label the lines in mm.")
         label_every: int = Field(2, ge=1, le=100, description="Label every this many lines (2: every 20 mm at spacing 10).")
         font_size: float = Field(9.0, ge=4, le=72, description="Label height, output pixels at 96 dpi.")
-        planes: list[int] = Field(default_factory=list, max_length=PlanesData.MAX_PLANES, description="Indices of the planes that carry the grid; empty = all.")
-
-        @field_validator("planes")
-        @classmethod
-        def _indices(cls, v):
-            for k in v:
-                if not 0 <= k < PlanesData.MAX_PLANES:
-                    raise ValueError(f"plane index {k} is outside 0..{PlanesData.MAX_PLANES - 1}")
-            return v
+        planes: PlaneIndices = Field(default_factory=list, max_length=PlanesData.MAX_PLANES, description="Indices of the planes that carry the grid; empty = all.")
 
     # ------------------------------------------------- whole-frame layout of a tiled render
     # A label sits at its line's end, wherever in the frame that is, so a tile cannot
@@ -114,10 +106,7 @@ class PlaneGrid(Node):
 
     def run(self, ctx, planes, mask):
         p = self.params
-        for k in p.planes:
-            if k >= len(planes):
-                raise ParamError(f"planes: plane {k} does not exist; the planes linked number {len(planes)} (0..{len(planes) - 1})")
-        selected = sum(1 << k for k in (p.planes or range(len(planes))))
+        selected = planes.selection_bits(p.planes)
         cam = mask.camera or ctx.camera
         size = cam.size
         equations = np.zeros((PlanesData.MAX_PLANES, 4), "f4")

@@ -5,10 +5,10 @@ from __future__ import annotations
 from typing import Literal, Optional
 
 import numpy as np
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, model_validator
 
-from inkgraph.errors import ParamError
 from inkgraph.node import Input, Node, NodeParams, Output
+from inkgraph.values import PlaneIndices
 from inkgraph.ports import PlanesData, TextureData, VolumeData
 
 from .plane_mask import gray_code
@@ -129,18 +129,10 @@ class PlaneSlice(Node):
         window: Optional[float] = Field(None, gt=0, description="Width of the window, in the volume's values; unset: the 1st to 99th percentile.")
         strength: float = Field(0.5, ge=0.01, le=1.0, description="Ink coverage of the darkest values (0.2-0.3: a faint underlay).")
         invert: bool = Field(False, description="Bright values dark (for maps where high means more).")
-        planes: list[int] = Field(default_factory=list, max_length=PlanesData.MAX_PLANES, description="Indices of the planes that carry the slice; empty = all.")
+        planes: PlaneIndices = Field(default_factory=list, max_length=PlanesData.MAX_PLANES, description="Indices of the planes that carry the slice; empty = all.")
         dot_size: float = Field(1.5, ge=0.5, le=32, description="Halftone dot diameter in output pixels at 96 dpi (style stipple).")
         levels: int = Field(12, ge=2, le=64, description="Tone steps of the halftone (style stipple).")
         seed: int = Field(2, ge=0, le=2**31 - 1, description="Wang tile set of the halftone (style stipple).")
-
-        @field_validator("planes")
-        @classmethod
-        def _indices(cls, v):
-            for k in v:
-                if not 0 <= k < PlanesData.MAX_PLANES:
-                    raise ValueError(f"plane index {k} is outside 0..{PlanesData.MAX_PLANES - 1}")
-            return v
 
         @model_validator(mode="after")
         def _both_or_neither(self):
@@ -167,10 +159,7 @@ class PlaneSlice(Node):
     def run(self, ctx, planes, mask, volume):
         import moderngl  # a frame needs GL; listing and validating nodes do not
         p = self.params
-        for k in p.planes:
-            if k >= len(planes):
-                raise ParamError(f"planes: plane {k} does not exist; the planes linked number {len(planes)} (0..{len(planes) - 1})")
-        selected = sum(1 << k for k in (p.planes or range(len(planes))))
+        selected = planes.selection_bits(p.planes)
         cam = mask.camera or ctx.camera
         size = cam.size
         volume = finite_volume(volume)
