@@ -11,8 +11,7 @@ from inkgraph.node import Input, Node, NodeParams, Output
 from inkgraph.values import PlaneIndices
 from inkgraph.ports import PlanesData, TextureData, VolumeData
 
-from .plane_mask import gray_code
-from .stipple import stipple_points
+from .stipple import draw_dots, stipple_points
 
 __all__ = ["PlaneSlice", "auto_window", "finite_volume", "halftone_points"]
 
@@ -157,7 +156,6 @@ class PlaneSlice(Node):
         return [f"volume {volume.source or '(in memory)'}: window {low:g} to {low + width:g} ({how})"]
 
     def run(self, ctx, planes, mask, volume):
-        import moderngl  # a frame needs GL; listing and validating nodes do not
         p = self.params
         selected = planes.selection_bits(p.planes)
         cam = mask.camera or ctx.camera
@@ -198,29 +196,6 @@ class PlaneSlice(Node):
         self.last_run = {"dots": n}
         ink = ctx.texture(size, 1, "f1")
         with ctx.target([ink], clear=(0.0, 0.0, 0.0, 0.0)):
-            if n:
-                data = np.zeros((n, 3), "f4")
-                i = 0
-                for k, a in enumerate(points):
-                    data[i : i + len(a), :2] = a
-                    data[i : i + len(a), 2] = gray_code(k)
-                    i += len(a)
-                # the stipples' own dots: each kept only on its plane's pixels of `label`
-                dots = ctx.program("stipple")
-                vbo = ctx.ctx.buffer(data.tobytes())
-                vao = ctx.ctx.vertex_array(dots, [(vbo, "2f 1f", "a_position", "a_code")])
-                try:
-                    label.use(0)
-                    ctx.gpu.set_uniforms(dots, t_mask=0, u_size=(float(size[0]), float(size[1])),
-                                         u_diameter=p.dot_size * cam.pixel_scale)
-                    ctx.ctx.enable(moderngl.BLEND | moderngl.PROGRAM_POINT_SIZE)
-                    ctx.ctx.blend_equation = moderngl.MAX   # overlapping dots do not add up past full ink
-                    ctx.ctx.blend_func = moderngl.ONE, moderngl.ONE
-                    vao.render(moderngl.POINTS, vertices=n)
-                finally:
-                    ctx.ctx.blend_equation = moderngl.FUNC_ADD
-                    ctx.ctx.blend_func = moderngl.DEFAULT_BLENDING
-                    ctx.ctx.disable(moderngl.BLEND | moderngl.PROGRAM_POINT_SIZE)
-                    vao.release()
-                    vbo.release()
+            # the stipples' own dots: each kept only on its plane's pixels of `label`
+            draw_dots(ctx, points, label, size, p.dot_size * cam.pixel_scale)
         return {"ink": TextureData(ink, cam, display="ink", region=mask.region), "rest": rest_value}

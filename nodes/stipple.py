@@ -286,7 +286,6 @@ class Stipple(Node):
         anchoring: Literal["screen", "plane"] = Field("screen", description="Dots on a screen-parallel plane through the plane's point (the paper's, best for stills), or in the cutting plane itself, projected with it, so they stay on the gray matter as the view turns (animations, stereo).")
 
     def run(self, ctx, planes, mask):
-        import moderngl  # a frame needs GL; listing and validating nodes do not
         p = self.params
         cam = mask.camera or ctx.camera
         size = cam.size
@@ -308,30 +307,51 @@ class Stipple(Node):
         self.last_run = {"readback_s": t1 - t0, "generate_s": time.perf_counter() - t1, "dots": n}
         ink = ctx.texture(size, 1, "f1")
         with ctx.target([ink], clear=(0.0, 0.0, 0.0, 0.0)):
-            if n:
-                data = np.zeros((n, 3), "f4")
-                i = 0
-                for k, a in enumerate(points):
-                    data[i : i + len(a), :2] = a
-                    data[i : i + len(a), 2] = gray_code(k)
-                    i += len(a)
-                prog = ctx.program("stipple")
-                vbo = ctx.ctx.buffer(data.tobytes())
-                vao = ctx.ctx.vertex_array(prog, [(vbo, "2f 1f", "a_position", "a_code")])
-                try:
-                    mask.texture.use(0)
-                    prog["t_mask"].value = 0
-                    prog["u_size"].value = (float(size[0]), float(size[1]))
-                    prog["u_diameter"].value = p.dot_size * cam.pixel_scale
-                    ctx.ctx.enable(moderngl.BLEND | moderngl.PROGRAM_POINT_SIZE)
-                    ctx.ctx.blend_equation = moderngl.MAX   # overlapping dots do not add up past full ink
-                    ctx.ctx.blend_func = moderngl.ONE, moderngl.ONE
-                    vao.render(moderngl.POINTS, vertices=n)
-                finally:
-                    ctx.ctx.blend_equation = moderngl.FUNC_ADD
-                    ctx.ctx.blend_func = moderngl.DEFAULT_BLENDING
-                    ctx.ctx.disable(moderngl.BLEND | moderngl.PROGRAM_POINT_SIZE)
-                    vao.release()
-                    vbo.release()
+            draw_dots(ctx, points, mask.texture, size, p.dot_size * cam.pixel_scale)
         # each dot is kept only on its plane's gray matter, inside the mask's region
         return {"ink": TextureData(ink, cam, display="ink", region=mask.region)}
+
+
+def draw_dots(ctx, points, mask, size, diameter: float) -> None:
+    """Draw stipple dots into the bound target, each kept only on its own plane's pixels.
+
+    Parameters
+    ----------
+    ctx : RunContext
+    points : list of (N_k, 2) ndarray
+        Framebuffer positions of plane k's dots (`stipple_points`, `halftone_points`).
+    mask : moderngl.Texture
+        PlaneMask's labels (a plane's pixels hold its `gray_code`).
+    size : (int, int)
+        The target's size, framebuffer pixels.
+    diameter : float
+        Dot diameter, framebuffer pixels.  Overlapping dots take the larger coverage
+        instead of adding up past full ink.
+    """
+    import moderngl  # a frame needs GL; listing and validating nodes do not
+
+    n = sum(len(a) for a in points)
+    if not n:
+        return
+    data = np.zeros((n, 3), "f4")
+    i = 0
+    for k, a in enumerate(points):
+        data[i : i + len(a), :2] = a
+        data[i : i + len(a), 2] = gray_code(k)
+        i += len(a)
+    prog = ctx.program("stipple")
+    vbo = ctx.ctx.buffer(data.tobytes())
+    vao = ctx.ctx.vertex_array(prog, [(vbo, "2f 1f", "a_position", "a_code")])
+    try:
+        mask.use(0)
+        ctx.gpu.set_uniforms(prog, t_mask=0, u_size=(float(size[0]), float(size[1])), u_diameter=float(diameter))
+        ctx.ctx.enable(moderngl.BLEND | moderngl.PROGRAM_POINT_SIZE)
+        ctx.ctx.blend_equation = moderngl.MAX
+        ctx.ctx.blend_func = moderngl.ONE, moderngl.ONE
+        vao.render(moderngl.POINTS, vertices=n)
+    finally:
+        ctx.ctx.blend_equation = moderngl.FUNC_ADD
+        ctx.ctx.blend_func = moderngl.DEFAULT_BLENDING
+        ctx.ctx.disable(moderngl.BLEND | moderngl.PROGRAM_POINT_SIZE)
+        vao.release()
+        vbo.release()
