@@ -207,6 +207,19 @@ def turntable_sets(graph) -> list[str]:
     return [f'{n.id}.anchoring="plane"' for n in graph.nodes.values() if n.type == "Stipple" and "anchoring" not in n.params]
 
 
+def _check_montage(graph: str, jobs, turntable: float | None) -> None:
+    """Each frame of a graph with ``settings.views`` is that montage (as `inkgraph render`
+    lays it out); a turntable of one cannot be: a named view fixes its panel's azimuth."""
+    from .montage import NAMED_VIEWS
+
+    views = jobs[0].views if jobs else ()
+    named = [v for v in views if v in NAMED_VIEWS]
+    if turntable and named:
+        raise ParamError(f"{graph}: settings.views {','.join(views)!r} is a montage of named views ({', '.join(named)}), which a "
+                         "turntable cannot turn; animate it with --zoom or --sweep, or turn the graph's own view with "
+                         "--set settings.views=null")
+
+
 def animate(
     graph: str,
     output: str,
@@ -297,6 +310,7 @@ def animate(
     )
     # the frames go where the command line's -o says (a manifest's outputs are confined, a user's own are not)
     jobs = plan(manifest, Path.cwd(), [f"frame {i}" for i in range(frames)], source=str(graph), allow_outside=True)
+    _check_montage(graph, jobs, turntable)
     if target.kind != "frames":
         from .fileio import check_writable
 

@@ -139,7 +139,12 @@ def render_job(job: Job) -> JobResult:
             ex = _executor_for(job.graph, graph)  # validates, data files included
             before = ex.run_counts()
             request = FrameRequest.make(graph, size=job.size, ssaa=job.ssaa, dpi=job.dpi)
-            image = ex.render_array(request, job.output_port)
+            if job.views:  # a montage, laid out as `inkgraph render` lays it out
+                from .montage import render_montage
+
+                image = render_montage(ex, request, list(job.views), job.output_port)
+            else:
+                image = ex.render_array(request, job.output_port)
             result.ran = [n for n, c in ex.run_counts().items() if c > before.get(n, 0)]
             result.renderer = ex.runtime.renderer
             Path(job.output).parent.mkdir(parents=True, exist_ok=True)

@@ -9,9 +9,12 @@ A manifest is JSON (schema: ``inkgraph schema --manifest``)::
               {"output": "figs/back.png",  "set": {"view.azimuth": 90, "hatch.spacing": 10}}]}
 
 or CSV with a header row: columns ``graph``, ``output``, ``size``, ``ssaa``, ``dpi``,
-``output_port``, ``set`` (``NODE.PARAM=VALUE`` items separated by ``;``) and any
+``output_port``, ``views``, ``set`` (``NODE.PARAM=VALUE`` items separated by ``;``) and any
 number of override columns named ``NODE.PARAM`` or ``view.KEY`` (an empty cell sets
 nothing).  Values are JSON where they parse, as with ``--set``.
+
+A job of a graph with ``settings.views`` (or with its own ``views``) writes that
+montage, laid out as ``inkgraph render`` lays it out (`inkgraph.montage`).
 
 Paths in a manifest (graphs, outputs, and override values of path parameters such
 as ``t1.path``) are relative to the manifest's folder; a graph given by a bare name
@@ -66,7 +69,7 @@ __all__ = [
 MANIFEST_VERSION = 1
 RECORD_KEY = "inkgraph"  # the image text entry that records what made an output
 _ENDPOINT = r"^[A-Za-z_][A-Za-z0-9_\-]*\.[A-Za-z_][A-Za-z0-9_]*$"
-_CSV_COLUMNS = ("graph", "output", "size", "ssaa", "dpi", "output_port", "set")
+_CSV_COLUMNS = ("graph", "output", "size", "ssaa", "dpi", "output_port", "views", "set")
 MAX_MANIFEST_BYTES = 64 * 1024 * 1024
 
 Overrides = Union[dict[str, Any], list[str]]
@@ -84,6 +87,7 @@ class _Common(BaseModel):
     ssaa: Optional[int] = Field(None, ge=1, le=8, description="Supersampling factor per axis; default: the graph's.")
     dpi: Optional[float] = Field(None, gt=0, le=9600, description="Output resolution; default: the graph's.")
     output_port: Optional[str] = Field(None, pattern=_ENDPOINT, description="'NODE.PORT' to write instead of the graph's output.")
+    views: Optional[str] = Field(None, min_length=1, max_length=400, description="A montage of these named views side by side with panel letters, as `inkgraph render --views` (e.g. 'lateral,posterior,superior'; 'current' alone: the graph's own view); default: the graph's settings.views.")
 
     @field_validator("size")
     @classmethod
@@ -145,6 +149,7 @@ class Job:
     dpi: float
     output_port: str
     record: dict = field(default_factory=dict, hash=False, compare=False)
+    views: tuple[str, ...] = ()  # a montage of these named views (`inkgraph.montage`); () renders the graph's view
 
     @property
     def name(self) -> str:
@@ -310,7 +315,7 @@ def graph_digest(graph: Graph) -> str:
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
 
 
-def _record(graph_sha: str, overrides, size, ssaa, dpi, port) -> dict:
+def _record(graph_sha: str, overrides, size, ssaa, dpi, port, views=()) -> dict:
     from ._version import __version__
 
     record = {
@@ -319,6 +324,8 @@ def _record(graph_sha: str, overrides, size, ssaa, dpi, port) -> dict:
         "overrides": [[t, v] for t, v in overrides],
         "frame": {"size": list(size), "ssaa": ssaa, "dpi": dpi, "output": port},
     }
+    if views:  # only montages record it, so single-view outputs keep the keys they had
+        record["frame"]["views"] = list(views)
     record["key"] = hashlib.sha256(json.dumps(record, sort_keys=True).encode()).hexdigest()
     return record
 
@@ -536,12 +543,23 @@ def plan(
         except InkgraphError as e:
             problems.append(Problem(where, str(e)))
             continue
+        views: list[str] = []
+        view_text = entry.views or d.views or g.settings.views
+        if view_text:
+            from .montage import parse_views
+
+            try:
+                views = parse_views(view_text)
+            except InkgraphError as e:  # "--views ...": say which key of the row it was
+                key = "views" if (entry.views or d.views) else "settings.views"
+                problems.append(Problem(where, str(e).replace("--views", key, 1)))
         if len(problems) > n_before:
             continue
         if gpath not in digests:
             digests[gpath] = graph_digest(base_graph)
-        record = _record(digests[gpath], sets, req.size, req.ssaa, req.dpi, port)
-        jobs.append(Job(i + 1, label, gpath, tuple(sets), str(out_path), entry.output, tuple(req.size), req.ssaa, req.dpi, port, record))
+        record = _record(digests[gpath], sets, req.size, req.ssaa, req.dpi, port, views)
+        jobs.append(Job(i + 1, label, gpath, tuple(sets), str(out_path), entry.output, tuple(req.size), req.ssaa, req.dpi, port, record,
+                        tuple(views)))
     for gpath, result in graphs.items():
         if isinstance(result, InkgraphError):
             users = graph_users[gpath]

@@ -144,3 +144,84 @@ def test_the_command_line_writes_montages_and_transparent_images(tmp_path, capsy
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and err[0].startswith("error: --views 'lateral,sideways': unknown view 'sideways'")
     assert not (tmp_path / "x.png").exists()
+
+
+def _montage_graph(folder):
+    doc = _doc()
+    doc["settings"].update(size=[64, 48], views="lateral,posterior,superior")
+    graph = folder / "montage.json"
+    graph.write_text(json.dumps(doc))
+    return graph
+
+
+def test_a_batch_job_of_a_montage_graph_is_the_montage_render_writes(tmp_path, capsys):
+    """`inkgraph batch` draws a graph's settings.views (and a job's own `views`) as the
+    montage `inkgraph render` writes, pixel for pixel; before, each job was one view."""
+    from inkgraph.cli import main
+
+    graph = _montage_graph(tmp_path)
+    manifest = tmp_path / "m.json"
+    manifest.write_text(json.dumps({"format_version": 1, "defaults": {"graph": "montage.json"}, "jobs": [
+        {"output": "out/settings.png"}, {"output": "out/job.png", "views": "medial,superior"}, {"output": "out/one.png", "views": "current"}]}))
+    assert main(["batch", str(manifest), "--workers", "1", "-q"]) == 0, capsys.readouterr().err
+    for name, views in (("settings", None), ("job", "medial,superior"), ("one", "current")):
+        ref = tmp_path / f"ref_{name}.png"
+        assert main(["render", str(graph), "-o", str(ref), "-q", *(["--views", views] if views else [])]) == 0
+        got = np.asarray(Image.open(tmp_path / "out" / f"{name}.png").convert("RGBA"))
+        want = np.asarray(Image.open(ref).convert("RGBA"))
+        assert got.shape == want.shape == (48, 64 * {"settings": 3, "job": 2, "one": 1}[name], 4), name
+        assert np.array_equal(got, want), name
+    # the record holds the views: the same run again is up to date, other views are not
+    assert main(["batch", str(manifest), "--workers", "1"]) == 0
+    assert "3 jobs: 0 rendered, 3 skipped (up to date), 0 failed" in capsys.readouterr().out
+
+
+def test_a_bad_views_key_of_a_manifest_row_is_its_problem(tmp_path):
+    from inkgraph.errors import GraphError
+    from inkgraph.manifest import check_manifest
+
+    _montage_graph(tmp_path)
+    manifest = tmp_path / "m.json"
+    manifest.write_text(json.dumps({"format_version": 1, "defaults": {"graph": "montage.json"}, "jobs": [
+        {"output": "a.png"}, {"output": "b.png", "views": "lateral,sideways"}]}))
+    with pytest.raises(GraphError) as e:
+        check_manifest(manifest)
+    (line,) = e.value.lines()
+    assert line.startswith(f"{manifest}: job 2 (b.png): views 'lateral,sideways': unknown view 'sideways' (views: lateral, ")
+    manifest.write_text(json.dumps({"format_version": 1, "defaults": {"graph": "montage.json"}, "jobs": [{"output": "a.png"}]}))
+    (job,) = check_manifest(manifest)
+    assert job.views == ("lateral", "posterior", "superior") and job.record["frame"]["views"] == list(job.views)
+
+
+def test_a_turntable_of_a_montage_is_one_clear_error(tmp_path, monkeypatch, capsys):
+    from inkgraph.cli import main
+
+    graph = _montage_graph(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    code = main(["animate", str(graph), "-o", "turn.gif", "--frames", "3"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert err == [f"error: {graph}: settings.views 'lateral,posterior,superior' is a montage of named views (lateral, posterior, "
+                   "superior), which a turntable cannot turn; animate it with --zoom or --sweep, or turn the graph's own view "
+                   "with --set settings.views=null"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["montage.json"]
+
+
+def test_each_frame_of_a_zoom_of_a_montage_is_the_montage(tmp_path, monkeypatch, capsys):
+    from inkgraph.cli import main
+
+    graph = _montage_graph(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    assert main(["animate", str(graph), "-o", "frames/", "--frames", "2", "--zoom", "1:1.5", "--workers", "1", "-q"]) == 0, capsys.readouterr().err
+    for i, zoom in enumerate((1, 1.5)):
+        assert main(["render", str(graph), "-o", f"ref{i}.png", "--set", f"view.zoom={zoom}", "-q"]) == 0
+        got = np.asarray(Image.open(tmp_path / "frames" / f"frame_000{i}.png").convert("RGBA"))
+        assert got.shape == (48, 3 * 64, 4) and np.array_equal(got, np.asarray(Image.open(f"ref{i}.png").convert("RGBA"))), i
+
+
+def test_a_csv_manifest_row_may_name_views(tmp_path):
+    from inkgraph.manifest import check_manifest
+
+    _montage_graph(tmp_path)
+    (tmp_path / "m.csv").write_text("graph,output,views\nmontage.json,a.png,superior\nmontage.json,b.png,\n")
+    assert [j.views for j in check_manifest(tmp_path / "m.csv")] == [("superior",), ("lateral", "posterior", "superior")]
