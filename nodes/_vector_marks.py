@@ -6,7 +6,8 @@ the same marks as its node's raster pass, from the same inputs and buffers:
 
 - `composite_marks`: Composite's paint order (paper §3.4): context layers, the cut
   faces in paper colour, the ink on the cuts, the fibers on top; colours by style.
-- `fiber_marks`: FiberRender's lines with depth-dependent halos (paper §3.4).
+- `fiber_marks`: FiberRender's lines with depth-dependent halos (paper §3.4), in each
+  bundle's style: width, gray, dashed or dotted, colour by orientation.
 - `stipple_marks`: Stipple's dots, the very points the raster draws (paper §3.3).
 - `hatch_marks`: HatchLayer's lines (`nodes._hatch_curves`, paper §3.2.2).
 """
@@ -34,6 +35,7 @@ def composite_marks(node, gpu, port, inputs, outputs, marks_of, **context):
     """Composite's marks in its paint order, coloured by its style (ink, paper, fiber ink)."""
     p = node.params
     groups: list[StrokeGroup] = []
+    oriented: set[int] = set()
     for layer in inputs.get("layers") or []:
         groups += marks_of(layer)
     cut = inputs.get("cut")
@@ -48,7 +50,16 @@ def composite_marks(node, gpu, port, inputs, outputs, marks_of, **context):
         surface = None
         if p.mode == "depth_sorted" and gbuffer is not None and fiber_depth is not None:
             surface = gpu.read_texture(gbuffer.normal)[..., 3].astype(np.float32)   # eye depth, 0 = none
-        groups += marks_of(fibers, surface_depth=surface)
+        # a core coloured by orientation keeps its colour where the raster's does: on screen
+        # with FiberRender.color linked to fiber_color; else it is the fiber ink
+        colored = inputs.get("fiber_color") is not None and p.style != "print"
+        for g in marks_of(fibers, surface_depth=surface):
+            if g.paint == "fiber_ink" and g.color is not None:
+                if colored:
+                    oriented.add(id(g))
+                else:
+                    g.color = None
+            groups.append(g)
     ink = node.context_ink()
     paper = np.asarray(p.paper, float)
     if p.style == "print":   # pure black and white: fibers and a graded mask's dark bands are ink, light bands go
@@ -56,6 +67,10 @@ def composite_marks(node, gpu, port, inputs, outputs, marks_of, **context):
         for g in groups:
             g.coverage = 1.0
     for g in groups:
+        if id(g) in oriented:   # the raster's mix(colour, paper, gray)
+            c = np.asarray(g.color, float)
+            g.color = tuple(float(x) for x in paper + (c - paper) * g.coverage)
+            continue
         if g.color is not None:
             continue
         if g.paint == "paper":
@@ -108,7 +123,10 @@ def fiber_marks(node, gpu, port, inputs, outputs, marks_of, surface_depth=None, 
     width of the gap each cuts into it, so they cover it and what lies behind it, and
     nothing of the slabs painted later: lines at one depth stay dark where they bundle.  Widths follow the raster's depth cue at the slab's
     depth; lines hidden behind surfaces (``surface_depth``, eye depth top row first)
-    are cut where the composite hides them.
+    are cut where the composite hides them.  Each bundle's pattern cuts its cores
+    where the raster's does (`_dashes`; the halos stay whole), and a bundle coloured by
+    orientation has one core path per quantised colour (``color`` set on the group;
+    Composite keeps it on screen when its ``fiber_color`` is linked).
     """
     if port not in ("fibers", None):
         return []
@@ -129,28 +147,48 @@ def fiber_marks(node, gpu, port, inputs, outputs, marks_of, surface_depth=None, 
     i0 = i0[~last[i0]]
     ok = vis[i0] & vis[i0 + 1]
     seg_depth = 0.5 * (depth[i0] + depth[i0 + 1])
-    # each bundle's style (FiberRender.styles: width, core, halo, gray by bundle and emphasis)
+    # each bundle's style (FiberRender.styles: width, core, halo, gray, pattern, colour by bundle and emphasis)
     styles = _styles(node, sl)
-    if len(styles) > 1 and sl.bundle is not None:
-        seg_style = np.repeat(np.asarray(sl.bundle, np.int64), lengths)[i0]
+    if len(styles) > 1:
+        seg_style = np.repeat(np.asarray(sl.bundle_ids, np.int64), lengths)[i0]
     else:
         seg_style = np.zeros(len(i0), np.int64)
+    # colour by orientation (shaders/fiber.glsl: |b - a| / length, per segment), quantised so
+    # that a slab's core of one bundle is one path per colour, not one element per segment
+    pts = np.asarray(sl.points, np.float64)
+    oriented = np.array([getattr(st, "color", "ink") == "orientation" for st in styles])
+    seg_color = np.full(len(i0), -1, np.int64)
+    if oriented.any():
+        o = oriented[seg_style]
+        d = np.abs(pts[i0[o] + 1] - pts[i0[o]])
+        q = np.rint(d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12) * COLOR_LEVELS).astype(np.int64)
+        seg_color[o] = (q[:, 0] * (COLOR_LEVELS + 1) + q[:, 1]) * (COLOR_LEVELS + 1) + q[:, 2]
     near, far = cam.near, cam.far
     tiers = HALO_TIERS
     halo_mm = max(st.halo_depth for st in styles)
     slab_mm = halo_mm / tiers if halo_mm > 0 else (far - near + 1.0)
     slab = np.floor((seg_depth - near) / slab_mm).astype(np.int64)
-    i0, slab, seg_style = i0[ok], slab[ok], seg_style[ok]
+    i0, slab, seg_style, seg_color = i0[ok], slab[ok], seg_style[ok], seg_color[ok]
     if not len(i0):
         return []
-    # runs: consecutive segments of one streamline in one slab (one streamline, one bundle)
+    # runs: consecutive segments of one streamline in one slab and colour (one streamline, one bundle)
     brk = np.ones(len(i0), bool)
-    brk[1:] = (i0[1:] != i0[:-1] + 1) | (slab[1:] != slab[:-1])
+    brk[1:] = (i0[1:] != i0[:-1] + 1) | (slab[1:] != slab[:-1]) | (seg_color[1:] != seg_color[:-1])
     run_first = i0[brk]
     run_last = np.append(i0[np.flatnonzero(brk)[1:] - 1], i0[-1]) + 1
-    run_slab, run_style = slab[brk], seg_style[brk]
+    run_slab, run_style, run_color = slab[brk], seg_style[brk], seg_color[brk]
+    # the raster's pattern: ink where fract(arc / period) < on, arc in mm along the streamline
+    table = _pattern_table(node, styles, cam)
+    arc = None
+    if any(getattr(st, "pattern", "solid") != "solid" for st in styles):
+        step = np.zeros(n)
+        if n > 1:
+            step[1:] = np.linalg.norm(pts[1:] - pts[:-1], axis=1)
+        step[starts[lengths > 0]] = 0.0
+        cum = np.cumsum(step)
+        arc = cum - np.repeat(cum[starts[lengths > 0]], lengths[lengths > 0])
     slabs = np.unique(run_slab)[::-1]   # far to near
-    lines, width, in_slab = {}, {}, {}
+    lines, width, in_slab, cores = {}, {}, {}, {}
     for sb in slabs:
         in_slab[sb] = []
         d = near + (sb + 0.5) * slab_mm
@@ -161,6 +199,24 @@ def fiber_marks(node, gpu, port, inputs, outputs, marks_of, surface_depth=None, 
             lines[sb, j] = StrokeGroup.from_polylines("", "lines", [xy[a : b + 1] for a, b in zip(run_first[sel], run_last[sel])], 1.0)
             width[sb, j] = styles[j].width * cam.pixel_scale * cue
             in_slab[sb].append(int(j))
+            period, on = table[j]
+            core_px = width[sb, j] * styles[j].core
+            cores[sb, j] = []
+            for c in np.unique(run_color[sel]):
+                part = sel[run_color[sel] == c]
+                color = None if c < 0 else tuple(float(v) / COLOR_LEVELS for v in
+                                                 (c // (COLOR_LEVELS + 1) ** 2, c // (COLOR_LEVELS + 1) % (COLOR_LEVELS + 1),
+                                                  c % (COLOR_LEVELS + 1)))
+                if on >= 1.0 and len(part) == len(sel):
+                    cores[sb, j].append((lines[sb, j], color))
+                elif on >= 1.0:
+                    polylines = [xy[a : b + 1] for a, b in zip(run_first[part], run_last[part])]
+                    cores[sb, j].append((StrokeGroup.from_polylines("", "lines", polylines, 1.0), color))
+                else:
+                    dashes, dots = _dashes(xy, arc, run_first[part], run_last[part], period, on, core_px)
+                    cores[sb, j].append((StrokeGroup.from_polylines("", "lines", dashes, 1.0), color))
+                    if dots:   # pieces shorter than the line is wide: the raster's rectangles, filled
+                        cores[sb, j].append((StrokeGroup.from_polylines("", "fills", dots, 0.0), color))
     groups = []
     emitted = set()
     for sb in slabs:
@@ -180,17 +236,73 @@ def fiber_marks(node, gpu, port, inputs, outputs, marks_of, surface_depth=None, 
                         groups.append(dataclasses.replace(lines[t, j], width=width[t, j] * gap, paint="paper",
                                                           depth=near + (t + 0.5) * slab_mm))
         for j in in_slab[sb]:
-            groups.append(dataclasses.replace(lines[sb, j], width=width[sb, j] * styles[j].core, paint="fiber_ink", depth=d,
-                                              coverage=1.0 - styles[j].gray))
+            for geo, color in cores[sb, j]:
+                # an orientation colour rides on the group; Composite keeps it on screen when its
+                # fiber_color is linked (as the raster) and drops it in print
+                groups.append(dataclasses.replace(geo, width=width[sb, j] * styles[j].core, paint="fiber_ink", depth=d,
+                                                  coverage=1.0 - styles[j].gray, color=color))
     return groups
+
+
+#: Levels per channel of an orientation colour (a 1/32 step: below a gray step of the SVG's 8 bits x 8).
+COLOR_LEVELS = 32
+
+
+def _pattern_table(node, styles, cam):
+    """Each style's pattern period (mm along the line) and inked fraction, as the shader reads them."""
+    if hasattr(node, "style_table") and all(hasattr(st, "dash_length") for st in styles):
+        t = node.style_table(styles, cam)
+        return [(float(r[6]), float(r[7]) if r[4] > 0.5 else 1.0) for r in t]
+    return [(1.0, 1.0) for _ in styles]
+
+
+def _dashes(xy, arc, first, last, period, on, core_px):
+    """The inked pieces of runs ``first[k] .. last[k]`` (point indices) of a patterned line:
+    polylines to stroke with round caps, and rectangles (closed outlines) to fill.
+
+    The raster inks a core where ``fract(arc / period) < on`` (shaders/fiber.glsl), cut
+    square across the line.  A stroked piece's round caps reach half the core's width past
+    its ends, so each end at a cut is drawn that much short (the run's own ends stay, as a
+    solid line's); a piece no longer than the core is wide is its rectangle, filled.
+    """
+    lines, rects = [], []
+    cap = 0.5 * core_px
+    for a, b in zip(first, last):
+        s, q = arc[a : b + 1], xy[a : b + 1]
+        s0, s1 = float(s[0]), float(s[-1])
+        if s1 <= s0:
+            continue
+        px = float(np.linalg.norm(np.diff(q, axis=0), axis=1).sum())
+        short = cap * (s1 - s0) / px if px > 1e-9 else 0.0
+        k = np.arange(np.floor(s0 / period), np.floor(s1 / period) + 1)
+        lo_cut, hi_cut = k * period, (k + on) * period
+        lo0, hi0 = np.maximum(lo_cut, s0), np.minimum(hi_cut, s1)
+        keep = lo0 < hi0
+        lo = np.where(lo_cut < s0, s0, lo_cut + short)[keep]
+        hi = np.where(hi_cut > s1, s1, hi_cut - short)[keep]
+        lo0, hi0 = lo0[keep], hi0[keep]
+        dot = lo > hi
+        at = lambda u: np.stack([np.interp(u, s, q[:, 0]), np.interp(u, s, q[:, 1])], axis=1)
+        p_lo, p_hi = at(lo), at(hi)
+        i_lo, i_hi = np.searchsorted(s, lo, "right"), np.searchsorted(s, hi, "left")
+        for m in np.flatnonzero(~dot):
+            lines.append(np.vstack([p_lo[m], q[i_lo[m] : max(i_hi[m], i_lo[m])], p_hi[m]]))
+        if dot.any():
+            e0, e1 = at(lo0[dot]), at(hi0[dot])
+            t = e1 - e0
+            n = np.stack([-t[:, 1], t[:, 0]], axis=1)
+            n *= (cap / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12))
+            rects += list(np.stack([e0 - n, e1 - n, e1 + n, e0 + n], axis=1))
+    return lines, rects
 
 
 def _styles(node, sl):
     """The style of each bundle (`FiberRender.styles`), or the node's own for all."""
-    if hasattr(node, "styles") and sl.bundle is not None:
+    if hasattr(node, "styles"):
         return node.styles(sl.names)
     p = node.params
-    return [types.SimpleNamespace(width=p.width, core=p.core, halo_depth=p.halo_depth, gray=getattr(p, "gray", 0.0))]
+    return [types.SimpleNamespace(width=p.width, core=p.core, halo_depth=p.halo_depth, gray=getattr(p, "gray", 0.0),
+                                  pattern="solid", color="ink")]
 
 
 # --------------------------------------------------------------------- Stipple

@@ -278,3 +278,99 @@ def test_every_preset_as_svg_matches_its_raster(tmp_path, name):
             render_to_file(ex, request, out)
     m = compare_to_raster(rasterize_svg(svg, request.size), np.asarray(Image.open(png).convert("L")))
     assert m["blocks_within"] >= 0.9 and m["vector_near"] >= 0.85 and m["raster_near"] >= 0.85, m
+
+
+# ------------------------------------------------- per-bundle fiber styles (patterns, gray, orientation)
+def _line_marks(gl, node, lines, cam, bundle=None, names=None, composite=None):
+    """FiberRender's marks of ``lines`` (and, with ``composite`` params, a Composite's colours
+    for them and its raster image); the raster's fibers texture too."""
+    from inkgraph.nodes import Composite
+    from inkgraph.nodes._vector_marks import composite_marks, fiber_marks
+    from inkgraph.values import StreamlinesData
+
+    s = testing.make_streamlines(lines)
+    if bundle is not None:
+        s = StreamlinesData(s.points, s.offsets, s.lengths, bundle=np.asarray(bundle, np.int32), bundle_names=tuple(names))
+    out = testing.run_node(node, camera=cam, streamlines=s)
+    groups = fiber_marks(node, gl, "fibers", {"streamlines": s}, out, None)
+    if composite is None:
+        for g in groups:
+            g.color = (1.0, 1.0, 1.0) if g.paint == "paper" else (0.0, 0.0, 0.0)
+        return groups, out, None
+    comp = Composite(composite)
+    inputs = {"layers": [], "fibers": out["fibers"], "fiber_depth": out["depth"], "fiber_color": out["color"]}
+    groups = composite_marks(comp, gl, "image", inputs, {}, lambda v, **kw: groups if v is out["fibers"] else [])
+    image = testing.run_node(comp, camera=cam, **inputs)["image"]
+    return groups, out, testing.read(image)[..., :3]
+
+
+def _rgb(groups, size):
+    import io
+    import cairosvg
+
+    png = cairosvg.svg2png(bytestring=svg_text(StrokesData(size, groups)).encode(), output_width=size[0], output_height=size[1])
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
+
+
+@pytest.mark.parametrize("pattern", ["dashed", "dotted"])
+def test_a_patterned_bundle_has_the_rasters_gaps_along_its_line(gl, pattern):
+    t = np.linspace(-40, 40, 41)
+    line = np.stack([np.zeros_like(t), t, np.zeros_like(t) + 0.3], 1)   # off the pixel grid's edges
+    cam = testing.camera([np.array([[-20, -40, -40], [20, 40, 40.0]])], (160, 160), {"projection": "orthographic"})
+    node = FiberRender({"width": 6, "core": 0.5, "halo_depth": 0, "depth_cue": 0, "pattern": pattern, "dash_length": 8})
+    groups, out, _ = _line_marks(gl, node, [line], cam)
+    vector = rasterize_svg(svg_text(StrokesData((160, 160), groups)), (160, 160)) < 128
+    raster = testing.read(out["fibers"])[..., 0] > 127
+    row = int(np.argmax(raster.sum(axis=1)))
+    on = raster[row]
+    # the raster's pattern: dashes 4.8 of 8 px, dots 1.6 of 4 px, along the line
+    assert 0.2 < on[30:130].mean() < 0.7 and np.count_nonzero(np.diff(on[30:130].astype(int)) == 1) >= 12
+    assert (vector[row] != on).sum() <= 2, (vector[row].astype(int), on.astype(int))
+    assert abs(int(vector.sum()) - int(raster.sum())) <= 0.1 * raster.sum()
+    assert (vector != raster).sum() <= 0.15 * raster.sum()
+
+
+def test_orientation_colours_straight_x_y_z_lines_red_green_blue_as_the_raster(gl):
+    t = np.linspace(-30, 30, 31)
+    z = np.zeros_like(t)
+    lines = [np.stack([t, z - 20, z], 1), np.stack([z + 20, t, z], 1), np.stack([z, z + 20, t], 1)]
+    cam = testing.camera([np.array([[-40, -40, -40], [40, 40, 40.0]])], (160, 160),
+                         {"projection": "orthographic", "azimuth": 40, "elevation": 25})
+    node = FiberRender({"width": 6, "core": 0.5, "halo_depth": 0, "depth_cue": 0, "color": "orientation"})
+    groups, out, image = _line_marks(gl, node, lines, cam, composite={"style": "screen"})
+    cores = [g for g in groups if g.paint == "fiber_ink"]
+    assert sorted(g.color for g in cores) == [(0.0, 0.0, 1.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0)]   # one path per colour
+    svg = _rgb(groups, (160, 160))
+    # where the raster's line is one pure colour, the SVG has that colour
+    for k, c in enumerate(np.eye(3)):
+        want = np.all(np.abs(image.astype(int) - c * 255) <= 8, axis=2)
+        assert want.sum() > 50
+        px = svg[want].astype(int)
+        others = np.delete(px, k, axis=1).max(axis=1)
+        got = px[:, k] - others >= 100                 # that channel, not the others (edges blend with paper)
+        assert got.mean() >= 0.95, (k, got.mean())
+        assert (svg[..., k].astype(int) - np.delete(svg, k, axis=2).max(axis=2) >= 100).sum() >= 0.8 * want.sum()
+    # print stays black
+    groups, _, _ = _line_marks(gl, node, lines, cam, composite={"style": "print"})
+    assert {g.color for g in groups if g.paint == "fiber_ink"} == {(0.0, 0.0, 0.0)}
+
+
+def test_a_bundles_gray_is_on_that_bundles_path_only(gl):
+    t = np.linspace(-40, 40, 41)
+    a = np.stack([np.zeros_like(t), t, np.zeros_like(t) - 15], 1)
+    b = a + [0.0, 0.0, 30.0]
+    cam = testing.camera([np.array([[-20, -40, -40], [20, 40, 40.0]])], (160, 160), {"projection": "orthographic"})
+    node = FiberRender({"width": 6, "core": 0.5, "halo_depth": 2.0, "depth_cue": 0, "bundles": {"gray": {"gray": 0.5}}})
+    groups, _, image = _line_marks(gl, node, [a, b], cam, bundle=[0, 1], names=["black", "gray"], composite={"style": "screen"})
+    text = svg_text(StrokesData((160, 160), groups))
+    strokes = re.findall(r'stroke="(#[0-9a-f]{6})" stroke-width="3"', text)
+    assert sorted(strokes) == ["#000000", "#808080"]
+    svg = np.asarray(_rgb(groups, (160, 160)))[..., 0].astype(int)
+    gray_row = int(np.argmin(np.abs(image[..., 0].astype(int) - 128).min(axis=1)))   # the raster's gray line
+    black_row = int(np.argmin(image[..., 0].min(axis=1)))
+    assert abs(gray_row - black_row) > 20
+    # darkest pixel across each line, along it: the gray line 50 % gray, the other black
+    assert np.abs(svg[gray_row - 3 : gray_row + 4, 40:120].min(axis=0) - 128).max() <= 3
+    assert svg[black_row - 3 : black_row + 4, 40:120].min(axis=0).max() <= 3
+    groups, _, _ = _line_marks(gl, node, [a, b], cam, bundle=[0, 1], names=["black", "gray"], composite={"style": "print"})
+    assert {g.color for g in groups if g.paint == "fiber_ink"} == {(0.0, 0.0, 0.0)}
