@@ -8,6 +8,7 @@ lists them).  A second reader of one name is refused.
 """
 from __future__ import annotations
 
+import abc
 import gzip
 import importlib
 import threading
@@ -38,7 +39,7 @@ _BUILTIN = ("nifti", "mgh", "trk", "tck", "trx", "gifti", "freesurfer", "vtk")
 _SNIFF_BYTES = 512
 
 
-class Reader:
+class Reader(abc.ABC):
     """Base of a file reader: one format, one kind of data.
 
     Class attributes
@@ -62,8 +63,9 @@ class Reader:
         this format.  Consulted only for a name no reader's suffix claims."""
         return False
 
-    def read(self, path: Path, **options: Any) -> Any:  # pragma: no cover - abstract
-        raise NotImplementedError
+    @abc.abstractmethod
+    def read(self, path: Path, **options: Any) -> Any:
+        """The file's data, of the type `KINDS` names for ``kind``."""
 
 
 class WrongKindError(DataError):
