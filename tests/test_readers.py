@@ -233,6 +233,17 @@ def test_a_format_is_one_reader_class_and_one_registration(tmp_path):
         reg.register(Other)
 
 
+def test_a_reader_class_without_read_is_refused_when_registered():
+    from inkgraph.errors import InkgraphError
+    from inkgraph.readers._registry import Reader
+
+    class Half(Reader):             # a format that forgot its read method
+        name, kind, suffixes = "half", "volume", (".half",)
+
+    with pytest.raises(InkgraphError, match=r"^readers: Half from 'test_readers' defines no read method$"):
+        ReaderRegistry().register(Half)
+
+
 def test_readers_use_no_private_attributes_of_other_libraries():
     sources = "\n".join(p.read_text() for p in (REPO / "inkgraph" / "readers").glob("*.py"))
     assert not re.findall(r"\.(_data|_offsets|_lengths)\b", sources)

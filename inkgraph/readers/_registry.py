@@ -11,6 +11,7 @@ from __future__ import annotations
 import abc
 import gzip
 import importlib
+import inspect
 import threading
 import warnings
 from importlib.metadata import entry_points
@@ -99,6 +100,8 @@ class ReaderRegistry:
             When the name is taken, the kind unknown or a suffix not lower-case with a dot.
         """
         if isinstance(reader, type) and issubclass(reader, Reader):
+            if inspect.isabstract(reader):
+                raise InkgraphError(f"readers: {reader.__name__} from {origin or reader.__module__!r} defines no read method")
             reader = reader()
         if not isinstance(reader, Reader):
             raise InkgraphError(f"readers: {reader!r} is not a Reader")
@@ -124,7 +127,7 @@ class ReaderRegistry:
         if isinstance(obj, ModuleType):
             for n in getattr(obj, "__all__", [n for n in dir(obj) if not n.startswith("_")]):
                 value = getattr(obj, n)
-                if isinstance(value, Reader) or (isinstance(value, type) and issubclass(value, Reader) and value is not Reader):
+                if isinstance(value, Reader) or (isinstance(value, type) and issubclass(value, Reader) and not inspect.isabstract(value)):
                     self.register(value, origin)
         elif isinstance(obj, (Reader, type)):
             self.register(obj, origin)
