@@ -341,25 +341,28 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-@pytest.fixture(scope="module")
-def dask_cluster(tmp_path_factory):
-    """`dask scheduler` and `dask worker` as separate processes, on 127.0.0.1 only (their
-    HTTP endpoints too: --no-dashboard alone leaves one on every interface)."""
+@contextlib.contextmanager
+def loopback_cluster(folder: Path, protocol: str = "tcp", options=(), security=None, worker_name=None):
+    """`dask scheduler` and one `dask worker` as separate processes, on 127.0.0.1 only
+    (their HTTP endpoints too: --no-dashboard alone leaves one on every interface);
+    ``options`` go to both commands (TLS files), ``security`` to the client that waits for
+    the worker.  Yields ``(address, worker)``."""
     from dask.distributed import Client
 
-    folder = tmp_path_factory.mktemp("cluster")
     port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
+    address = f"{protocol}://127.0.0.1:{port}"
+    http = ["--dashboard-address", "127.0.0.1:0"]
     logs = [open(folder / "scheduler.log", "w"), open(folder / "worker.log", "w")]
-    procs = [subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard",
-                              "--dashboard-address", "127.0.0.1:0"],
+    procs = [subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--protocol", protocol,
+                               "--port", str(port), *http, *options],
                               stdout=logs[0], stderr=subprocess.STDOUT, cwd=folder)]
     try:
+        name = ["--name", worker_name] if worker_name else []
         procs.append(subprocess.Popen(
             [sys.executable, "-m", "dask", "worker", address, "--host", "127.0.0.1", "--no-nanny", "--nthreads", "1",
-             "--no-dashboard", "--dashboard-address", "127.0.0.1:0", "--local-directory", str(folder / "scratch"), "--name", "loopback-worker"],
+             *http, "--local-directory", str(folder / "scratch"), *name, *options],
             stdout=logs[1], stderr=subprocess.STDOUT, cwd=folder))
-        client = Client(address, timeout=60)
+        client = Client(address, security=security, timeout=60)
         client.wait_for_workers(1, timeout=60)
         (worker,) = client.scheduler_info()["workers"]
         client.close()
@@ -375,6 +378,13 @@ def dask_cluster(tmp_path_factory):
                 p.wait()
         for f in logs:
             f.close()
+
+
+@pytest.fixture(scope="module")
+def dask_cluster(tmp_path_factory):
+    """A plain-TCP scheduler and worker on loopback."""
+    with loopback_cluster(tmp_path_factory.mktemp("cluster"), options=["--no-dashboard"], worker_name="loopback-worker") as cluster:
+        yield cluster
 
 
 def test_batch_through_an_external_scheduler(dask_cluster, tmp_path, gl):

@@ -13,8 +13,6 @@ import io
 import json
 import os
 import pickle
-import subprocess
-import sys
 import warnings
 from pathlib import Path
 
@@ -24,7 +22,7 @@ import pytest
 from inkgraph.errors import GraphError, InkgraphWarning, ParamError
 from inkgraph.manifest import check_manifest
 
-from test_batch import CHEAP, GRAPH, _free_port, cli, pixels, reference, write_manifest
+from test_batch import CHEAP, GRAPH, cli, loopback_cluster, pixels, reference, write_manifest
 
 
 # ------------------------------------------------------------- certificates
@@ -76,37 +74,11 @@ def tls_args(certs: dict[str, Path]) -> list[str]:
 def tls_cluster(certs, tmp_path_factory):
     """`dask scheduler` and one `dask worker` over TLS, as docs/batch.md starts them,
     on 127.0.0.1 only (their HTTP endpoints too)."""
-    from distributed import Client, Security
+    from distributed import Security
 
-    folder = tmp_path_factory.mktemp("tls_cluster")
-    port = _free_port()
-    address = f"tls://127.0.0.1:{port}"
-    tls = [str(a) for a in tls_args(certs)]
-    logs = [open(folder / "scheduler.log", "w"), open(folder / "worker.log", "w")]
-    procs = [subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--protocol", "tls", "--port", str(port),
-                               "--dashboard-address", "127.0.0.1:0", *tls], stdout=logs[0], stderr=subprocess.STDOUT, cwd=folder)]
-    try:
-        procs.append(subprocess.Popen(
-            [sys.executable, "-m", "dask", "worker", address, "--host", "127.0.0.1", "--no-nanny", "--nthreads", "1",
-             "--dashboard-address", "127.0.0.1:0", "--local-directory", str(folder / "scratch"), *tls],
-            stdout=logs[1], stderr=subprocess.STDOUT, cwd=folder))
-        security = Security(tls_ca_file=str(certs["ca"]), tls_client_cert=str(certs["cert"]), tls_client_key=str(certs["key"]), require_encryption=True)
-        client = Client(address, security=security, timeout=60)
-        client.wait_for_workers(1, timeout=60)
-        (worker,) = client.scheduler_info()["workers"]
-        client.close()
-        yield address, worker
-    finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in reversed(procs):
-            try:
-                p.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
-        for f in logs:
-            f.close()
+    security = Security(tls_ca_file=str(certs["ca"]), tls_client_cert=str(certs["cert"]), tls_client_key=str(certs["key"]), require_encryption=True)
+    with loopback_cluster(tmp_path_factory.mktemp("tls_cluster"), "tls", [str(a) for a in tls_args(certs)], security) as cluster:
+        yield cluster
 
 
 def files_under(folder: Path) -> set[str]:
