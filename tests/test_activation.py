@@ -11,20 +11,11 @@ from inkgraph import testing
 from inkgraph.nodes import ActivationContours, GBuffer, IsoExtract, PlaneMask
 from inkgraph.ports import VolumeData
 
-from conftest import sphere_volume
-from test_plane_slice import plane_points, planes
+from test_plane_slice import ball, plane_points, planes  # noqa: F401 (ball: a fixture)
 
 SIZE = (200, 180)
 VIEW = {"projection": "orthographic", "zoom": 2.0, "azimuth": 0, "elevation": 0}
 SIGMA, PEAK = 6.0, 8.0
-
-
-@pytest.fixture
-def ball():
-    img = sphere_volume()
-    t1 = VolumeData(np.asarray(img.dataobj, np.float32), img.affine, "ball")
-    yield t1
-    t1.release()
 
 
 def blobs(centres_signs, voxel=3.0, order="LAS"):
@@ -64,7 +55,6 @@ def test_contours_lie_where_the_blobs_level_set_cuts_the_plane(gl, ball):
     r = np.linalg.norm(world - centre, axis=-1)
     r_in = np.sqrt(np.maximum(r**2 - 2.0**2, 0))   # distance within the plane from the blob's foot
     want = ring_radius(3.0, 2.0)
-    mm = 1.0 / camera.px_per_mm
     on = cut & (ink > 0)
     assert on.sum() > 40
     # trilinear samples of a 3 mm grid: within one pixel plus 0.35 mm of the true ring
@@ -79,7 +69,6 @@ def test_negative_contours_are_dashed_and_sign_picks_one_side(gl, ball):
     p = planes(((3.0, 0.0, 0.0), (-1.0, 0.0, 0.0)))
     camera, cut, ink, _ = draw(ball, stat, p, thresholds=[3.0], fill="none", dash=2.0)
     _, world = plane_points(camera, p)
-    mm = 1.0 / camera.px_per_mm
     band = lambda c: cut & (np.abs(np.linalg.norm(world - c, axis=-1) - ring_radius(3.0, 0.0)) < 1.0)
 
     def drawn(img, c):
@@ -104,7 +93,6 @@ def test_fill_marks_the_cluster_and_nothing_outside_it(gl, ball):
     _, _, hatched, _ = draw(ball, stat, p, thresholds=[3.0], fill="hatch", fill_spacing=2.0, fill_width=0.5)
     _, world = plane_points(camera, p)
     r = np.linalg.norm(world - centre, axis=-1)
-    mm = 1.0 / camera.px_per_mm
     rr = ring_radius(3.0, 0.0)
     inside, outside = cut & (r < rr - 1.5 * mm), cut & (r > rr + 1.5 * mm)
     assert (ink[outside] == 0).all()

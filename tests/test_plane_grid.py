@@ -12,19 +12,10 @@ from inkgraph.nodes import PlaneGrid, PlaneMask
 from inkgraph.nodes.plane_grid import plane_axes
 from inkgraph.ports import VolumeData
 
-from conftest import sphere_volume
-from test_plane_slice import planes, plane_points
+from test_plane_slice import ball, planes, plane_points  # noqa: F401 (ball: a fixture)
 
 SIZE = (160, 144)
 SIDE = {"projection": "orthographic", "zoom": 1.6, "azimuth": 0, "elevation": 0}
-
-
-@pytest.fixture
-def ball():
-    img = sphere_volume()
-    t1 = VolumeData(np.asarray(img.dataobj, np.float32), img.affine, "ball")
-    yield t1
-    t1.release()
 
 
 def grid(t1, planes_data, view=SIDE, size=SIZE, **params):

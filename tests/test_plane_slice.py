@@ -21,7 +21,7 @@ VIEW = {"projection": "orthographic", "zoom": 2.2, "azimuth": 25, "elevation": 1
 
 @pytest.fixture
 def ball():
-    """The test ball (T1-like, 100 inside) and a gray-matter map: its 5 mm rind."""
+    """The test ball as a T1-like volume (100 inside); the plane-node tests share it."""
     img = sphere_volume()
     t1 = VolumeData(np.asarray(img.dataobj, np.float32), img.affine, "ball")
     yield t1
