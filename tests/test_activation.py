@@ -55,6 +55,7 @@ def test_contours_lie_where_the_blobs_level_set_cuts_the_plane(gl, ball):
     r = np.linalg.norm(world - centre, axis=-1)
     r_in = np.sqrt(np.maximum(r**2 - 2.0**2, 0))   # distance within the plane from the blob's foot
     want = ring_radius(3.0, 2.0)
+    mm = 1.0 / camera.px_per_mm
     on = cut & (ink > 0)
     assert on.sum() > 40
     # trilinear samples of a 3 mm grid: within one pixel plus 0.35 mm of the true ring
@@ -93,6 +94,7 @@ def test_fill_marks_the_cluster_and_nothing_outside_it(gl, ball):
     _, _, hatched, _ = draw(ball, stat, p, thresholds=[3.0], fill="hatch", fill_spacing=2.0, fill_width=0.5)
     _, world = plane_points(camera, p)
     r = np.linalg.norm(world - centre, axis=-1)
+    mm = 1.0 / camera.px_per_mm
     rr = ring_radius(3.0, 0.0)
     inside, outside = cut & (r < rr - 1.5 * mm), cut & (r > rr + 1.5 * mm)
     assert (ink[outside] == 0).all()
