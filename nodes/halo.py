@@ -55,15 +55,26 @@ class Halo(Node):
         cam = fibers.camera or ctx.camera
         size = fibers.size
         out = ctx.texture(size, 1, "f1")
-        prog = ctx.program("halo", {"DEPTH_SORTED": depth_sorted, "GRID": PREVIEW_GRID if ctx.preview else GRID})
+        grid = PREVIEW_GRID if ctx.preview else GRID
+        rows_prog = ctx.program("halo", {"DEPTH_SORTED": depth_sorted, "GRID": grid, "ROWS": True})
+        sum_prog = ctx.program("halo", {"DEPTH_SORTED": False, "GRID": grid, "ROWS": False})
         extent = self.params.width * cam.pixel_scale
         # the grid reaches `extent` pixels: beyond that around the fibers' region, no halo
         region = grow_region(fibers.region, extent + 1, size)
+        # the second pass reads the rows' counts `extent` pixels above and below its region
+        rows_region = grow_region(region, extent + 1, size)
         bindings, uniforms = [(0, fibers.texture, "nearest")], {}
         if depth_sorted:
             bindings += [(1, fiber_depth.texture, "nearest"), (2, gbuffer.normal, "nearest")]
             uniforms = {"t_fiber_depth": 1, "t_normal": 2}
-        with ctx.target([out], clear=None if region is None else (0.0, 0.0, 0.0, 0.0)), ctx.gpu.sampling(*bindings):
-            ctx.gpu.set_uniforms(prog, t_fibers=0, u_size=(float(size[0]), float(size[1])), u_extent=extent, **uniforms)
-            ctx.gpu.draw_fullscreen(prog, region)
+        common = dict(u_size=(float(size[0]), float(size[1])), u_extent=extent)
+        with ctx.scratch(size, 1, "f1") as rows:
+            with ctx.target([rows]), ctx.gpu.sampling(*bindings):
+                ctx.gpu.set_uniforms(rows_prog, t_fibers=0, **common, **uniforms)
+                ctx.gpu.draw_fullscreen(rows_prog, rows_region)
+            with ctx.target([out], clear=None if region is None else (0.0, 0.0, 0.0, 0.0)), \
+                    ctx.gpu.sampling((0, rows, "nearest")):
+                ctx.gpu.set_uniforms(sum_prog, t_rows=0, **common)
+                ctx.gpu.draw_fullscreen(sum_prog, region)
         return {"halo": TextureData(out, cam, region=region)}
+

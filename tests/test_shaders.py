@@ -58,7 +58,7 @@ def variants() -> dict[str, dict[str, tuple]]:
         },
         "ssao": {"WITH_DEPTH": BOOL, "SAMPLES": tuple(_bounds(SSAO.Params, "samples"))},
         "plane_contour": {"CONTOUR": BOOL, "OUTLINE": BOOL},
-        "halo": {"DEPTH_SORTED": BOOL, "GRID": (3, 5)},   # GRID 3 in a preview frame (halo.PREVIEW_GRID)
+        "halo": {"DEPTH_SORTED": BOOL, "GRID": (3, 5), "ROWS": BOOL},   # GRID 3 in a preview frame (halo.PREVIEW_GRID); ROWS: the first of its two passes
         # the output stage resolves supersampled RGBA8 frames (ssaa 1 reads them directly)
         "resolve": {"FACTOR": tuple(s for s in _bounds(RenderSettings, "ssaa") if s > 1)},
         # a print Composite makes each ssaa x ssaa block black or white (ssaa 1 needs no pass)
