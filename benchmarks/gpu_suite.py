@@ -27,10 +27,13 @@ Sections (full size; ``--quick`` sizes in brackets):
                 render to a 4x4-supersampled render of the same graph (antialias
                 "ssaa": supersampling alone), and of its 2x2 render and its ssaa 1
                 render with analytic anti-aliasing; the issue's limits are
-                1.15 x 0.0132 (fig01) and 1.15 x 0.0101 (fig06), its 2x2 figures.
+                1.15 x 0.0132 (fig01) and 1.15 x 0.0101 (fig06), its 2x2 figures;
+                and fig11b_print at 888x888 [152x152], whose default (ssaa 1) must
+                be as close to its 4x4 print as its own 2x2 print is (within 15 %).
 ``print``       fig11b_print 2048x2048 [128x128] at its ssaa, the TIFF written, with
                 the view-independent nodes cached, against the bare (2x) G-buffer
-                pass with an RGBA8 read-back (target <= 3x).
+                pass with an RGBA8 read-back (target <= 3x): 4096x4096 for 2048x2048
+                whatever ssaa the print takes (the size its old 2x2 supersampling drew).
 ``big_print``   an 8192x8192 [512x512] print of the same graph at its ssaa (tiled
                 where the framebuffer exceeds the GPU's limit), the TIFF written,
                 cold and then warm (target under 1 s on a GPU).
@@ -181,6 +184,23 @@ def section_quality(c: dict) -> dict:
                      "met": diff <= limit if tuple(size) == (935, 888) else None,
                      "ssaa2_mean_abs_gray_diff": float(np.abs(_gray(two) - ref).mean()),
                      "ssaa1_analytic_mean_abs_gray_diff": float(np.abs(_gray(analytic) - ref).mean())}
+    # the print renders at ssaa 1 since it is closer to the 4x4 print than 2x2 is (a
+    # thresholded 2x2 block needs three inked samples): its limit is this run's own 2x2
+    graph = inkgraph.load(_preset("fig11b_print.json"))
+    ex = Executor(graph)
+    psize = (size[1], size[1])
+
+    def grays(**kw):
+        return _gray(ex.render_array(FrameRequest.make(graph, size=psize, **kw)))
+
+    ref = grays(ssaa=4, antialias="ssaa")
+    default, two = grays(), grays(ssaa=2, antialias="ssaa")
+    ex.release()
+    diff, diff2 = float(np.abs(default - ref).mean()), float(np.abs(two - ref).mean())
+    out["fig11b_print.json"] = {"size": list(psize), "ssaa": graph.settings.ssaa, "antialias": graph.settings.antialias,
+                                "mean_abs_gray_diff": diff, "ssaa2_mean_abs_gray_diff": diff2, "limit": 1.15 * diff2,
+                                "met": diff <= 1.15 * diff2, "ink": float((default < 0.5).mean()),
+                                "ssaa2_ink": float((two < 0.5).mean()), "ssaa4_ink": float((ref < 0.5).mean())}
     return out
 
 
@@ -212,7 +232,9 @@ def section_print(c: dict) -> dict:
         req = FrameRequest.make(graph, size=size, ssaa=ssaa, view=view())
         write_image(tmp / "print.tif", ex.render_array(req), dpi=req.dpi)
 
-    big = (size[0] * ssaa, size[1] * ssaa)
+    # the yardstick: the G-buffer at twice the print's size a side (4096x4096 for
+    # 2048x2048, what the print's old 2x2 supersampling drew), whatever ssaa it takes now
+    big = (size[0] * 2, size[1] * 2)
     rgba8 = ex.runtime.ctx.texture(big, 4, dtype="f1")
 
     def bare():

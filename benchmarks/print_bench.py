@@ -1,17 +1,19 @@
 """A print render against a bare G-buffer pass of the same mesh at the same resolution.
 
-    python benchmarks/print_bench.py [GRAPH] [--size 2048x2048] [--ssaa 2] [--repeat 3] [--out DIR]
+    python benchmarks/print_bench.py [GRAPH] [--size 2048x2048] [--ssaa N] [--bare-ssaa 2] [--repeat 3] [--out DIR]
 
 GRAPH defaults to the fig11b_print preset.  Measured in one process, on one GL context:
 
-``print_warm``  the figure at SIZE with SSAA, the file written (TIFF, 1-bit Group 4
+``print_warm``  the figure at SIZE with SSAA (default: the graph's own), the file written (TIFF, 1-bit Group 4
                for a pure black-and-white image, as ``inkgraph render`` writes it),
                with the view-independent nodes (volumes, iso-surface, tile set) already
                cached: the work a print of a new view costs;
 ``print_cold``  the same from a fresh executor and empty caches (what one
                ``inkgraph render`` call costs, less Python start-up), once;
 ``bare``       the graph's GBuffer node alone rasterising the same mesh into a
-               (SIZE x SSAA) G-buffer, then one 8-bit RGBA image of that size read back.
+               (SIZE x BARE_SSAA) G-buffer, then one 8-bit RGBA image of that size read
+               back: issue 20's yardstick, 4096x4096 for the 2048x2048 print (the size
+               the print's old 2x2 supersampling drew), whatever SSAA the print takes.
 
 Each is the median of REPEAT runs (after one warm-up) unless noted.  Target:
 print_warm <= 3 x bare.  One JSON line each, then the ratios, then ``stages``: one
@@ -55,7 +57,8 @@ def main() -> None:
     graph = inkgraph.load(path)
     graph.check()
     size = parse_size(arg("size", "2048x2048"))
-    ssaa = arg("ssaa", 2)
+    ssaa = arg("ssaa", graph.settings.ssaa)
+    bare_ssaa = arg("bare-ssaa", 2)
     repeat = arg("repeat", 3)
     out_dir = Path(arg("out", "") or tempfile.mkdtemp(prefix="inkgraph_print_"))
     out = out_dir / "print.tif"
@@ -84,7 +87,7 @@ def main() -> None:
 
     warm_med, warm_min = _median(warm, repeat)
 
-    big = (size[0] * ssaa, size[1] * ssaa)
+    big = (size[0] * bare_ssaa, size[1] * bare_ssaa)
     rgba8 = ex.runtime.ctx.texture(big, 4, dtype="f1")
 
     def bare() -> None:

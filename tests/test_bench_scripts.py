@@ -179,11 +179,15 @@ def test_gpu_suite_quick_prints_one_document_with_every_measurement():
         assert 0 < q["mean_abs_gray_diff"] < 0.1 and q["met"] is None  # limits hold at 935x888 only
         assert 0 < q["ssaa2_mean_abs_gray_diff"] < 0.1
         assert q["ssaa1_analytic_mean_abs_gray_diff"] == q["mean_abs_gray_diff"]
+    q = s["quality"]["fig11b_print.json"]
+    assert q["ssaa"] == 1 and q["size"] == [152, 152] and 0 < q["mean_abs_gray_diff"] < 0.2
+    assert q["limit"] == pytest.approx(1.15 * q["ssaa2_mean_abs_gray_diff"]) and q["met"] == (q["mean_abs_gray_diff"] <= q["limit"])
     p = s["print"]
-    assert p["bare_gbuffer"] == [256, 256] and p["ratio"] == pytest.approx(p["print_warm_s"] / p["bare_s"])
+    # the yardstick stays the G-buffer at twice the print's side, whatever ssaa the print takes (1 now)
+    assert p["ssaa"] == 1 and p["bare_gbuffer"] == [256, 256] and p["ratio"] == pytest.approx(p["print_warm_s"] / p["bare_s"])
     assert p["file_bytes"] > 0
     b = s["big_print"]
-    assert b["size"] == [512, 512] and b["framebuffer"] == [1024, 1024] and b["file_bytes"] > 0 and b["warm_s"] > 0
+    assert b["size"] == [512, 512] and b["framebuffer"] == [512, 512] and b["file_bytes"] > 0 and b["warm_s"] > 0
     for n in ("1000", "5000"):
         sl = s["streamlines"][n]
         assert sl["streamlines"] == int(n) and sl["median_s"] > 0 and sl["peak_rss_mb"] > 0

@@ -525,15 +525,18 @@ def test_a_bundles_gray_is_on_that_bundles_path_only(gl):
     assert {g.color for g in groups if g.paint == "fiber_ink"} == {(0.0, 0.0, 0.0)}
 
 
-def test_a_print_figures_stipple_discs_have_the_area_of_its_raster_dots(capsys, tmp_path):
+@pytest.mark.parametrize("ssaa", [1, 2])
+def test_a_print_figures_stipple_discs_have_the_area_of_its_raster_dots(capsys, tmp_path, ssaa):
     # a print Composite makes each framebuffer pixel and then each output pixel (2x2 at
     # ssaa 2) all ink or paper, a block half ink going to paper: fig11b_print's dots of
     # 4.4 output px (1.4 px at 300 dpi) keep 85 % of a 4.4 px disc's area in the raster
+    # at ssaa 2; at one sample a pixel (the preset's) a pixel is ink where its centre is
+    # within sqrt(r^2 - 1/12) of the dot's, about the nominal disc
     from scipy import ndimage
 
     svg, png = tmp_path / "fig.svg", tmp_path / "fig.png"
     for out in (svg, png):
-        code, _, err = run(capsys, "render", "fig11b_print", "-o", out, "--size", "512x512")
+        code, _, err = run(capsys, "render", "fig11b_print", "-o", out, "--size", "512x512", "--ssaa", str(ssaa))
         assert code == 0, err
     text = svg.read_text()
     layer = text[text.index('<g id="stipple"'):]
@@ -541,7 +544,13 @@ def test_a_print_figures_stipple_discs_have_the_area_of_its_raster_dots(capsys, 
     dots = [(float(x) + float(r), float(y), float(r)) for x, y, r in re.findall(r"M([\d.]+) ([\d.]+)a([\d.]+) ", layer)]
     assert len(dots) > 300
     xy, radius = np.array([d[:2] for d in dots]), {d[2] for d in dots}
-    assert len(radius) == 1 and radius.pop() < 0.5 * 1.4 * 300 / 96 - 0.1   # smaller than the nominal disc
+    nominal = 0.5 * 1.4 * 300 / 96
+    assert len(radius) == 1
+    r = radius.pop()
+    if ssaa == 2:
+        assert r < nominal - 0.1   # smaller than the nominal disc
+    else:
+        assert nominal - 0.1 < r < nominal
     disc = np.pi * dots[0][2] ** 2
     ink = np.asarray(Image.open(png).convert("L")) < 128
     labels, n = ndimage.label(ink)
