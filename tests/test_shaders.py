@@ -71,7 +71,7 @@ def variants() -> dict[str, dict[str, tuple]]:
         # analytic anti-aliasing (settings.antialias): the strips' shares of each pixel, and the second draw behind them
         "fiber": {"SHARED_STYLE": BOOL, "ORIENTATION": BOOL, "SEGMENT_DATA": BOOL, "ANALYTIC": BOOL, "BEHIND_PASS": BOOL,
                   "THINNED": BOOL},   # a dense tractogram's thinned final frame: the segments drawn, by index
-        "gbuffer": {}, "marching_cubes": {}, "plane_mask": {},
+        "gbuffer": {}, "marching_cubes": {}, "plane_mask": {}, "hatch_erase": {},
         "ssao_denoise": {}, "stipple": {}, "plane_slice": {},
         "plane_grid": {"COORDS": BOOL},
         "activation": {"SURFACE": BOOL},
