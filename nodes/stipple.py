@@ -221,14 +221,14 @@ class _PlaneCover:
 class _BlockCover:
     """Whether a rectangle (level-0 tile units) touches any pixel of a boolean mask.
 
-    The mask is reduced to blocks of `BLOCK` pixels and queried through a summed-area
+    The mask is reduced to blocks of ``block`` (default `BLOCK`) pixels a side and queried through a summed-area
     table, a handful of array operations for all tiles of a level at once.
     """
 
     BLOCK = 8
 
-    def __init__(self, on: np.ndarray, ax: float, ay: float, tile_px: float):
-        b = self.BLOCK
+    def __init__(self, on: np.ndarray, ax: float, ay: float, tile_px: float, block: int | None = None):
+        b = self.block = int(block or self.BLOCK)
         h, w = on.shape
         hb, wb = -(-h // b), -(-w // b)
         padded = np.zeros((hb * b, wb * b), bool)
@@ -239,7 +239,7 @@ class _BlockCover:
         self.ax, self.ay, self.tile_px, self.shape = ax, ay, tile_px, (hb, wb)
 
     def __call__(self, x0, y0, x1, y1) -> np.ndarray:
-        b, hb, wb = self.BLOCK, *self.shape
+        b, hb, wb = self.block, *self.shape
         bx0 = np.clip(np.floor((self.ax + x0 * self.tile_px) / b), 0, wb).astype(np.int64)
         bx1 = np.clip(np.ceil((self.ax + x1 * self.tile_px) / b), 0, wb).astype(np.int64)
         by0 = np.clip(np.floor((self.ay + y0 * self.tile_px) / b), 0, hb).astype(np.int64)
@@ -329,28 +329,30 @@ class Stipple(Node):
         return {"ink": TextureData(ink, cam, display="ink", region=mask.region)}
 
 
+#: `_touching`'s blocks, framebuffer px a side: a dot is drawn when a block its GL point
+#: reaches holds a pixel of its plane (a few dots more than a pixel-exact test, each of
+#: which draws nothing, for a summed-area table of a sixteenth of the pixels: numpy's
+#: running sum down the rows of a 2048x2048 print's mask took 35 ms of Stipple's frame)
+TOUCH_BLOCK = 4
+
+
 def _touching(points: np.ndarray, on: np.ndarray, origin: tuple[int, int], diameter: float) -> np.ndarray:
     """The dots whose GL point (``diameter + 2`` px square, as `draw_dots` draws it)
-    covers at least one pixel of ``on``, their plane's pixels of the mask (bottom row
-    first, its lower left pixel at ``origin``; nothing of the plane outside it).
+    reaches a `TOUCH_BLOCK` block holding a pixel of ``on``, their plane's pixels of the
+    mask (bottom row first, its lower left pixel at ``origin``; nothing of the plane
+    outside it).
 
     The others would draw nothing (the shader keeps a dot's fragments only on its
     plane): leaving them out changes no pixel.  The tiles' mask cover keeps every dot
     within one and a half tiles of gray matter, so in fig. 1's drag frames only about
-    one dot in seven is left to draw (3 400 of 24 000).
+    one dot in six is left to draw.
     """
     if len(points) == 0:
         return points
-    h, w = on.shape
-    sat = np.zeros((h + 1, w + 1), np.int32)
-    sat[1:, 1:] = on.cumsum(0, dtype=np.int32).cumsum(1, dtype=np.int32)
+    cover = _BlockCover(on, -float(origin[0]), -float(origin[1]), 1.0, block=TOUCH_BLOCK)
     half = diameter / 2.0 + 2.0      # the point's half side (diameter + 2) / 2, and a pixel to spare
-    x, y = points[:, 0] - origin[0], points[:, 1] - origin[1]
-    x0 = np.clip(np.floor(x - half), 0, w).astype(np.int64)
-    x1 = np.clip(np.ceil(x + half), 0, w).astype(np.int64)
-    y0 = np.clip(np.floor(y - half), 0, h).astype(np.int64)
-    y1 = np.clip(np.ceil(y + half), 0, h).astype(np.int64)
-    return points[(sat[y1, x1] - sat[y0, x1] - sat[y1, x0] + sat[y0, x0]) > 0]
+    x, y = points[:, 0], points[:, 1]
+    return points[cover(x - half, y - half, x + half, y + half)]
 
 
 def draw_dots(ctx, points, mask, size, diameter: float) -> None:
