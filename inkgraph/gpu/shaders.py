@@ -99,15 +99,24 @@ class ShaderSource:
                     found.append(w)
         return sorted(found)
 
-    def uniform_names(self) -> set[str]:
-        """The names of every uniform declared anywhere in the source (in any branch)."""
+    def uniform_names(self) -> frozenset[str]:
+        """The names of every uniform declared anywhere in the source (in any branch).
+
+        Parsed once per text: `GPURuntime.set_uniforms` asks for every uniform a
+        variant compiled out, every frame (a regex pass over the source each time was
+        a few ms of a drag frame)."""
+        cached = self.__dict__.get("_uniforms")
+        if cached is not None and cached[0] is self.text:
+            return cached[1]
         out = set()
         for decl in _UNIFORM.findall(self._code()):
             for item in decl.split(","):
                 m = _WORD.match(item.strip())
                 if m:
                     out.add(m.group(0))
-        return out
+        names = frozenset(out)
+        self.__dict__["_uniforms"] = (self.text, names)
+        return names
 
     def check_defines(self, defines: dict, program: str) -> None:
         """Raise :class:`ShaderError` for a define the source never mentions.
