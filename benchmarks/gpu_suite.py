@@ -290,8 +290,6 @@ def section_big_print(c: dict) -> dict:
 
 def section_streamlines_one(c: dict, path: Path) -> dict:
     """One tractogram in fig10, in this process (peak memory is its own)."""
-    import numpy as np
-
     import inkgraph
     from inkgraph import Executor, FrameRequest
 

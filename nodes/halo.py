@@ -77,4 +77,3 @@ class Halo(Node):
                 ctx.gpu.set_uniforms(sum_prog, t_rows=0, **common)
                 ctx.gpu.draw_fullscreen(sum_prog, region)
         return {"halo": TextureData(out, cam, region=region)}
-

@@ -201,9 +201,9 @@ class HatchLayer(Node):
         Only the candidates' states are read back; past the labelling, the work is on
         the line pixels alone (a few per cent of the box), and the pixels of dropped
         strokes are set back to no ink on the GPU (``hatch_erase``), the rest of the ink
-        untouched: the same image as reading the ink back and writing it again, at a
-        third of the CPU time (fig11b_print at 2048x2048: 73 -> 32 ms before the write,
-        which took 11 ms more)."""
+        untouched: the same image as reading the ink back and writing it again, at under
+        half the CPU time (fig11b_print at 2048x2048: 73 -> 32 ms, and the 11 ms write
+        of the box a point draw of the ~5 000 pixels dropped)."""
         import moderngl  # a frame needs GL; listing and validating nodes do not
 
         w, h = size

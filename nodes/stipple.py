@@ -221,8 +221,9 @@ class _PlaneCover:
 class _BlockCover:
     """Whether a rectangle (level-0 tile units) touches any pixel of a boolean mask.
 
-    The mask is reduced to blocks of ``block`` (default `BLOCK`) pixels a side and queried through a summed-area
-    table, a handful of array operations for all tiles of a level at once.
+    The mask is reduced to blocks of ``block`` (default `BLOCK`) pixels a side and
+    queried through a summed-area table, a handful of array operations for all tiles of
+    a level at once.
     """
 
     BLOCK = 8
@@ -344,8 +345,8 @@ def _touching(points: np.ndarray, on: np.ndarray, origin: tuple[int, int], diame
 
     The others would draw nothing (the shader keeps a dot's fragments only on its
     plane): leaving them out changes no pixel.  The tiles' mask cover keeps every dot
-    within one and a half tiles of gray matter, so in fig. 1's drag frames only about
-    one dot in six is left to draw.
+    within one and a half tiles of gray matter, so in fig. 1's preview frames at 468x444
+    only about one dot in seven is left to draw (2 005 of 14 398).
     """
     if len(points) == 0:
         return points
