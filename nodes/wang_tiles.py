@@ -487,6 +487,8 @@ MAX_CHUNKS = 64
 #: (one margin for all; fig. 1's cold drag frame: ~60 ms a plane, against ~30 ms a
 #: chunk selected alone, four chunks a plane).
 MAX_MISSES = 2
+#: Buckets above a view's own whose cached chunks serve it (one doubling of density time)
+HIGHER_BUCKETS = TAU_STEPS
 _LAST_CAP: "OrderedDict[tuple, float]" = OrderedDict()   # (seed, salt) -> the bucket of its last call; 64 at most
 _LAST_CAP_LOCK = threading.Lock()
 
@@ -530,7 +532,8 @@ def select_points_cached(ts: TileSet, rect, tau_star: float, salt: int = 0, wher
         from inkgraph.derived import derived_cache
 
         cache = derived_cache()
-    cap = max(2.0 ** (math.ceil(math.log2(tau_star) * TAU_STEPS - 1e-9) / TAU_STEPS), float(tau_star))
+    step = math.ceil(math.log2(tau_star) * TAU_STEPS - 1e-9)      # the bucket's index
+    cap = max(2.0 ** (step / TAU_STEPS), float(tau_star))
     side = 2.0 ** round(0.5 * math.log2(CHUNK_POINTS / (N_POINTS * cap)))
     top = 0 if tau_star <= 1 else int(math.ceil(math.log(tau_star, 4) - 1e-9))
     ci = np.arange(math.floor(x0 / side), math.ceil(x1 / side))
@@ -551,11 +554,25 @@ def select_points_cached(ts: TileSet, rect, tau_star: float, salt: int = 0, wher
     if len(CI) > MAX_CHUNKS:
         return select_points(ts, rect, tau_star, salt, where)
 
-    def key(cell):
-        return ("wang_tiles.chunk", int(salt), cap, side, *cell)
+    def key(cell, bucket=cap):
+        return ("wang_tiles.chunk", int(salt), bucket, side, *cell)
+
+    # a chunk of a higher bucket (same side) holds this bucket's points and more: a
+    # point's fate depends only on the points of lower density time, so the points up to
+    # `cap` are the same (the filter below drops the rest); an orbit, whose density at the
+    # plane's point moves up and down through the buckets, finds the chunks it made
+    higher = [b for b in (2.0 ** ((step + m) / TAU_STEPS) for m in range(1, HIGHER_BUCKETS + 1))
+              if 2.0 ** round(0.5 * math.log2(CHUNK_POINTS / (N_POINTS * b))) == side]
+
+    def peek(cell):
+        for bucket in (cap, *higher):
+            part = cache.peek(ts, key(cell, bucket))
+            if part is not None:
+                return part
+        return None
 
     cells = list(zip(CI.tolist(), CJ.tolist()))
-    parts = [cache.peek(ts, key(c)) for c in cells]
+    parts = [peek(c) for c in cells]
     missing = [c for c, p in zip(cells, parts) if p is None]
     if len(missing) > MAX_MISSES and not stable:
         return select_points(ts, rect, tau_star, salt, where)

@@ -2,6 +2,8 @@
 plane's gray matter, zoom-coherent, even in tone, blue noise, deterministic."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy import ndimage
@@ -382,6 +384,35 @@ def test_the_cached_selection_gives_the_points_of_select_points(monkeypatch, rec
     p, t = wang_tiles.select_points(ts, rect, tau * 0.97, salt=11)
     q, u = wang_tiles.select_points_cached(ts, rect, tau * 0.97, salt=11, cache=cache)
     assert cache.misses == misses and np.array_equal(p, q) and np.array_equal(t, u)
+
+
+@pytest.mark.parametrize("rect,tau", [((-0.9, -0.7, 0.87, 0.94), 44.1), ((1.3, -2.4, 2.1, -1.7), 9.0)])
+def test_chunks_of_a_higher_bucket_serve_a_lower_one_with_its_own_points(monkeypatch, rect, tau):
+    """An orbit's density moves down through the buckets and up again: the chunks a
+    denser view made give a sparser one exactly select_points' points, selecting nothing."""
+    from inkgraph.derived import DerivedCache
+
+    monkeypatch.setattr(wang_tiles, "MAX_MISSES", 1000)
+    ts = wang_tiles.tile_set(1)
+    denser = tau * 2 ** (2 / wang_tiles.TAU_STEPS)          # two buckets up, chunks of the same side
+
+    def side(t):
+        return round(0.5 * math.log2(wang_tiles.CHUNK_POINTS / (wang_tiles.N_POINTS * t)))
+    assert side(tau) == side(denser)
+    cache = DerivedCache()
+    wang_tiles.select_points_cached(ts, rect, denser, salt=11, cache=cache)
+    misses, entries = cache.misses, len(cache)
+    q, u = wang_tiles.select_points_cached(ts, rect, tau, salt=11, cache=cache)
+    assert cache.misses == misses and len(cache) == entries        # nothing selected
+    p, t = wang_tiles.select_points(ts, rect, tau, salt=11)
+    assert len(p) > 50 and np.array_equal(p, q) and np.array_equal(t, u)
+    # without them the sparser view would have selected chunks of its own
+    fresh = DerivedCache()
+    wang_tiles.select_points_cached(ts, rect, tau, salt=11, cache=fresh)
+    assert fresh.misses > 0
+    # and a denser view than any cached one is not served by sparser chunks
+    wang_tiles.select_points_cached(ts, rect, denser * 2 ** (1 / wang_tiles.TAU_STEPS), salt=11, cache=cache)
+    assert cache.misses > misses
 
 
 def test_the_cached_selection_keeps_the_points_where_the_mask_wants_them(monkeypatch):
