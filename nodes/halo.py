@@ -12,7 +12,8 @@ __all__ = ["Halo"]
 #: The sampling grid's side (paper §3.4: 5x5); shaders/halo.glsl's GRID define.
 GRID = 5
 #: The sampling grid's side in a preview frame (the editor's drag frames): 3x3 samples over
-#: the same extent cost about a third of the 5x5 (fig01: 15 of a drag frame's ~100 ms).
+#: the same extent, 6 taps a pixel in the two passes against the 5x5's 10 (a fig01 drag
+#: frame at 468x444: 2.7 against 3.6 ms; 7 against 16-21 ms when one pass took 9 and 25).
 PREVIEW_GRID = 3
 
 
