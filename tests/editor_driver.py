@@ -44,6 +44,18 @@ def fire(item, value=None):
     call(dpg.get_item_callback(item), item, app_data, dpg.get_item_user_data(item))
 
 
+def pointer_or_none(report: dict):
+    """An X pointer for real input (XTEST), or None with the reason in ``report["pointer"]``
+    (no libXtst: the callback-driven checks still run)."""
+    try:
+        from inkgraph.editor.xinput import XPointer
+
+        return XPointer()
+    except Exception as e:
+        report["pointer"] = f"unavailable: {e}"
+        return None
+
+
 def main(graph: str, out_dir: str) -> int:
     out = Path(out_dir)
     app = EditorApp(graph, preview_size=(200, 150), preview_ssaa=1, recovery_root=out / "recovery", size=(1600, 960))
@@ -111,13 +123,8 @@ def main(graph: str, out_dir: str) -> int:
 
         # real pointer input (XTEST): orbit by dragging the figure, zoom with the wheel,
         # drag a hatching slider; each gesture is one undo step
-        try:
-            from inkgraph.editor.xinput import XPointer
-
-            pointer = XPointer()
-        except Exception as e:  # no libXtst: the callback-driven checks above still ran
-            report["pointer"] = f"unavailable: {e}"
-        else:
+        pointer = pointer_or_none(report)
+        if pointer is not None:
             vx, vy = dpg.get_viewport_pos()
 
             def at(item, fx=0.5, fy=0.5):
@@ -301,12 +308,8 @@ def main_hd(graph: str, out_dir: str) -> int:
         call(dpg.get_item_callback("ig_save_dialog"), "ig_save_dialog", {"file_path_name": str(out / "fig01_saved.json")})
         app.step()
 
-        try:
-            from inkgraph.editor.xinput import XPointer
-
-            pointer = XPointer()
-        except Exception as e:
-            report["pointer"] = f"unavailable: {e}"
+        pointer = pointer_or_none(report)
+        if pointer is None:
             return 0
         vx, vy = dpg.get_viewport_pos()
 
@@ -440,12 +443,8 @@ def main_bundles(graph: str, out_dir: str) -> int:
         np.save(out / "bundles_preview.npy", app.last_result.images[app.model.graph.output])
         report["screenshot_shape"] = list(shot.shape)
 
-        try:
-            from inkgraph.editor.xinput import XPointer
-
-            pointer = XPointer()
-        except Exception as e:
-            report["pointer"] = f"unavailable: {e}"
+        pointer = pointer_or_none(report)
+        if pointer is None:
             return 0
         vx, vy = dpg.get_viewport_pos()
         fx, fy = dpg.get_item_rect_min("ig_fig_img")
